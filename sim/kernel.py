@@ -77,7 +77,7 @@ class Evaluation:
     ----------
     errors : ndarray of shape (n,), float64, or None when rejected early
     sums : ndarray of shape (n, P), int64  (phase score sums; partial when rejected)
-    reads : ndarray of shape (N, 2**Kmax), bool, or None  (entries any trial read)
+    reads : ndarray of shape (n, N, 2**Kmax), bool, or None  (``reads[j, i, r]``: trial j read entry (i, r))
     rejected : bool  (stopped because the error lower bound exceeded ``bound``)
     steps_simulated : int  (trial-steps actually simulated)
     """
@@ -87,6 +87,11 @@ class Evaluation:
     reads: np.ndarray | None
     rejected: bool
     steps_simulated: int
+
+    @property
+    def reads_any(self) -> np.ndarray | None:
+        """Entries read by any trial, bool array of shape (N, 2**Kmax)."""
+        return None if self.reads is None else self.reads.any(axis=0)
 
     @property
     def mean_error(self) -> float:
@@ -100,13 +105,14 @@ def _run(
     x0, y0, th0, state0, claps, nclaps, pstep, pangle, coef, soff, wfac, noisy,
     T, speed, dt, L, lo, hi, lx, ly,
     record, r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final,
-    track, reads, use_bound, bound_total,
+    sel, track, reads, use_bound, lb_start, bound_total,
 ):  # pragma: no cover - compiled
-    n = x0.size
+    n = sel.size
     N = kdeg.size
     P = coef.shape[1]
     K = regs.shape[1]
-    sums = np.zeros((n, P), dtype=np.int64)
+    sums = np.zeros((x0.size, P), dtype=np.int64)
+    acc = np.zeros(tabs.shape, dtype=np.uint64)
     masks = np.zeros(tabs.shape, dtype=np.uint64)
     for i in range(N):
         for r in range(tabs.shape[1]):
@@ -121,7 +127,7 @@ def _run(
     ths = np.zeros(64)
     ph = np.zeros(64, dtype=np.int64)
     one = np.uint64(1)
-    lb = 0.0
+    lb = lb_start
     simulated = 0
     rejected = False
     for c0 in range(0, n, 64):
@@ -130,21 +136,24 @@ def _run(
         for i in range(N):
             w = np.uint64(0)
             for j in range(m):
-                if state0[c0 + j, i]:
+                if state0[sel[c0 + j], i]:
                     w |= one << np.uint64(j)
             words[i] = w
         for j in range(m):
-            xs[j] = x0[c0 + j]
-            ys[j] = y0[c0 + j]
-            ths[j] = th0[c0 + j]
+            g = sel[c0 + j]
+            xs[j] = x0[g]
+            ys[j] = y0[g]
+            ths[j] = th0[g]
             ph[j] = 0
+        if track:
+            acc[:, :] = 0
         for t in range(1, T + 1):
             # 1. sensors at the current pose (after this step's perturbation) -> clamp the inputs
             words[sound_node] = np.uint64(0)
             for b in range(4):
                 words[light_nodes[b]] = np.uint64(0)
             for j in range(m):
-                g = c0 + j
+                g = sel[c0 + j]
                 if pstep[g] == t:
                     ths[j] = _turn(ths[j], pangle[g])
                 while ph[j] < nclaps[g] and claps[g, ph[j]] < t:
@@ -192,15 +201,14 @@ def _run(
                             mt[2 * r] = p & ~x
                         size <<= 1
                     for r in range(size):
-                        if mt[r] != 0:
-                            reads[i, r] = True
+                        acc[i, r] |= mt[r]
             for i in range(N):
                 words[i] = new[i]
             # 3. outputs of the new state drive the wheels; 4. move and score
             wl = words[left_node]
             wr = words[right_node]
             for j in range(m):
-                g = c0 + j
+                g = sel[c0 + j]
                 sh = np.uint64(j)
                 lft = (wl >> sh) & one
                 rgt = (wr >> sh) & one
@@ -231,22 +239,36 @@ def _run(
             if use_bound and lb > bound_total:
                 rejected = True
                 return sums, simulated, rejected
+        if track:
+            for fi in range(free.size):
+                i = free[fi]
+                for r in range(1 << kdeg[i]):
+                    a = acc[i, r]
+                    if a != 0:
+                        for j in range(m):
+                            if (a >> np.uint64(j)) & one:
+                                reads[sel[c0 + j], i, r] = True
         if record:
             for j in range(m):
-                r_final[c0 + j, 0] = xs[j]
-                r_final[c0 + j, 1] = ys[j]
-                r_final[c0 + j, 2] = ths[j]
+                g = sel[c0 + j]
+                r_final[g, 0] = xs[j]
+                r_final[g, 1] = ys[j]
+                r_final[g, 2] = ths[j]
     return sums, simulated, rejected
 
 
-def _call(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig, *, record: bool, track: bool, bound: float | None):
+def _call(
+    kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig, *,
+    record: bool, track: bool, bound: float | None, trials: np.ndarray | None = None, known_lb: float = 0.0,
+):
     n, T, N = batch.n, batch.steps, kn.n
     shape = (n, T) if record else (0, 0)
     r_states = np.zeros((n, T, N) if record else (0, 0, 0), dtype=np.uint8)
     r_pose = np.zeros((n, T, 3) if record else (0, 0, 0))
     r_sector, r_sound, r_left, r_right, r_score = (np.zeros(shape, dtype=np.uint8) for _ in range(5))
     r_final = np.zeros((n, 3) if record else (0, 3))
-    reads = np.zeros(kn.tables.shape if track else (0, 0), dtype=np.bool_)
+    reads = np.zeros((n, *kn.tables.shape) if track else (0, 0, 0), dtype=np.bool_)
+    sel = np.arange(n, dtype=np.int64) if trials is None else np.asarray(trials, dtype=np.int64)
     sums, simulated, rejected = _run(
         kn.regs, kn.k, kn.tables, kn.free, coupling.sound, np.array(coupling.light, dtype=np.int64), coupling.code_table,
         coupling.left, coupling.right,
@@ -254,7 +276,7 @@ def _call(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: World
         batch.coef, batch.sector_offset, batch.wheel_factor, world.noisy,
         T, world.speed, world.dt, world.wheel_base, world.lo, world.hi, world.light_x, world.light_y,
         record, r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final,
-        track, reads, bound is not None, 0.0 if bound is None else (bound + BOUND_MARGIN) * n,
+        sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n,
     )
     return sums, simulated, rejected, reads, (r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final)
 
@@ -287,20 +309,32 @@ def evaluate(
     *,
     track_reads: bool = False,
     bound: float | None = None,
+    trials: np.ndarray | None = None,
+    known_lb: float = 0.0,
 ) -> Evaluation:
-    """Errors of ``batch`` under the network ``kn``, optionally tracking reads and rejecting early.
+    """Phase score sums (and errors) of ``batch`` under the network ``kn``.
 
     Parameters
     ----------
     kn : KernelNetwork
-        From :func:`kernel_network`; its ``tables`` may be modified in place between calls.
+        From :func:`kernel_network`; its ``tables``/``regs`` may be edited in place between calls.
+    track_reads : bool, default=False
+        Also return, per trial, which truth-table entries it read.
     bound : float, optional
-        Stop as soon as a lower bound of the mean error exceeds ``bound`` (+ :data:`BOUND_MARGIN`);
-        the result then has ``rejected=True`` and ``errors=None``.  A candidate whose exact mean
-        error is ``<= bound`` is never rejected.
+        Stop as soon as a lower bound of the *mean* error over the batch exceeds ``bound``
+        (+ :data:`BOUND_MARGIN`); the result then has ``rejected=True`` and ``errors=None``.  A
+        network whose exact mean error is ``<= bound`` is never rejected.
+    trials : ndarray of int, optional
+        Simulate only these trials (the rows of ``sums``/``reads`` of the others are zero and
+        ``errors`` is None); the caller knows the others' results.
+    known_lb : float, default=0.0
+        With ``bound`` and ``trials``: the sum of the errors of the trials not simulated, so the
+        bound covers the whole batch.
     """
-    sums, simulated, rejected, reads, _ = _call(kn, batch, coupling, world, record=False, track=track_reads, bound=bound)
-    errors = None if rejected else errors_from_sums(sums, batch.coef)
+    sums, simulated, rejected, reads, _ = _call(
+        kn, batch, coupling, world, record=False, track=track_reads, bound=bound, trials=trials, known_lb=known_lb
+    )
+    errors = None if (rejected or trials is not None) else errors_from_sums(sums, batch.coef)
     return Evaluation(errors, sums, reads if track_reads else None, bool(rejected), int(simulated))
 
 

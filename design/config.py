@@ -1,0 +1,156 @@
+"""Configuration of a design run: the schedule of phases and every parameter of the search.
+
+Paper defaults: a random N = 20, K = 3 network; 5,000 iterations with T = 500 and no clap, then
+20,000 iterations with T = 1000 and the clap; 30 training specs; 100 test specs.  A configuration
+can be saved and loaded as JSON or TOML (``bnrobot design --config FILE``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+
+from logs.errors import ParameterError, check_range
+from sim.coupling import Coupling
+from sim.task import TaskConfig
+from sim.world import WorldConfig
+
+__all__ = ["Phase", "DesignConfig", "paper_schedule", "load_config"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Phase:
+    """One phase of the schedule: a number of iterations on one task."""
+
+    iterations: int
+    """Iterations (proposed moves) in this phase."""
+    task: TaskConfig
+    """The task the training trials of this phase run (T, claps, perturbation)."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.iterations, int) or isinstance(self.iterations, bool) or self.iterations < 1:
+            raise ParameterError(f"The 'iterations' parameter of a phase must be a positive int; got {self.iterations!r}.")
+
+    def to_dict(self) -> dict:
+        """JSON-serialisable form."""
+        return {"iterations": self.iterations, "task": self.task.to_dict()}
+
+
+def paper_schedule(iterations: tuple[int, int] = (5000, 20000), steps: tuple[int, int] = (500, 1000), *, alpha: float = 0.5, n_claps: int = 1, perturb: bool = True, start_state: str = "zeros") -> tuple[Phase, ...]:
+    """The paper's two phases: phototaxis only (no clap), then the full task with the clap."""
+    base = TaskConfig(steps=steps[1], n_claps=n_claps, alpha=alpha, perturb=perturb, start_state=start_state)
+    first = base.replace(steps=steps[0], n_claps=0)
+    return (Phase(iterations=iterations[0], task=first), Phase(iterations=iterations[1], task=base))
+
+
+@dataclass(frozen=True, kw_only=True)
+class DesignConfig:
+    """Every parameter of one design run (the run's own seed is passed separately)."""
+
+    n_nodes: int = 20
+    """Network size N. Paper: 20."""
+    k: int = 3
+    """Regulators per node, fixed during the search. Paper: 3, no self-connections."""
+    bias: float = 0.5
+    """Probability of a 1 in the initial truth tables. Paper: 0.5."""
+    schedule: tuple[Phase, ...] = field(default_factory=paper_schedule)
+    """The phases, in order. Paper: 5,000 x (T=500, no clap) then 20,000 x (T=1000, clap)."""
+    n_train: int = 30
+    """Training specs (the same for every run). Paper: 30."""
+    n_test: int = 100
+    """Test specs, disjoint from the training set. Assumed 100."""
+    set_seed: int = 2010
+    """Seed of the training and test sets (shared by every run of a campaign)."""
+    world: WorldConfig = field(default_factory=WorldConfig)
+    """Physics and noise."""
+    coupling: Coupling = field(default_factory=Coupling)
+    """Sensor/actuator coupling."""
+    shortcuts: bool = True
+    """Use the exact shortcuts (skip flips of unread entries, early rejection); results are identical."""
+    method: str = "descent"
+    """Search method: 'descent' (paper), 'restarts', 'annealing' or 'ils' (see design.variants)."""
+    move: str = "flip"
+    """Move set: 'flip' (paper: one truth-table entry) or 'flip+rewire' (also rewire one regulator)."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.n_nodes, int) or self.n_nodes < 1:
+            raise ParameterError(f"The 'n_nodes' parameter must be a positive int; got {self.n_nodes!r}.")
+        check_range("bias", self.bias, 0.0, 1.0)
+        if not self.schedule:
+            raise ParameterError("The 'schedule' parameter must have at least one phase; got none.")
+        object.__setattr__(self, "schedule", tuple(self.schedule))
+        if not isinstance(self.n_train, int) or self.n_train < 1:
+            raise ParameterError(f"The 'n_train' parameter (training set size) must be at least 1; got {self.n_train!r}.")
+        if not isinstance(self.n_test, int) or self.n_test < 0:
+            raise ParameterError(f"The 'n_test' parameter must be a non-negative int; got {self.n_test!r}.")
+        if self.method not in ("descent", "restarts", "annealing", "ils"):
+            raise ParameterError(f"The 'method' parameter must be one of descent, restarts, annealing, ils; got {self.method!r}.")
+        if self.move not in ("flip", "flip+rewire"):
+            raise ParameterError(f"The 'move' parameter must be 'flip' or 'flip+rewire'; got {self.move!r}.")
+        nodes = self.coupling.input_nodes + self.coupling.output_nodes
+        if max(nodes) >= self.n_nodes:
+            raise ParameterError(
+                f"The coupling uses nodes up to index {max(nodes)} but 'n_nodes' is {self.n_nodes}."
+            )
+
+    @property
+    def test_task(self) -> TaskConfig:
+        """The task of the test set: the last phase's."""
+        return self.schedule[-1].task
+
+    @property
+    def total_iterations(self) -> int:
+        """Iterations over all phases."""
+        return sum(p.iterations for p in self.schedule)
+
+    def replace(self, **changes) -> DesignConfig:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """JSON-serialisable form."""
+        d = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name == "schedule":
+                v = [p.to_dict() for p in v]
+            elif hasattr(v, "to_dict"):
+                v = v.to_dict()
+            d[f.name] = v
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> DesignConfig:
+        """Inverse of :meth:`to_dict`; missing keys take their defaults; unknown keys are an error."""
+        d = dict(d)
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ParameterError(f"Unknown design configuration keys {unknown}; expected some of {sorted(known)}.")
+        if "schedule" in d:
+            d["schedule"] = tuple(Phase(iterations=p["iterations"], task=TaskConfig.from_dict(p["task"])) for p in d["schedule"])
+        if "world" in d:
+            d["world"] = WorldConfig.from_dict(d["world"])
+        if "coupling" in d:
+            d["coupling"] = Coupling.from_dict(d["coupling"])
+        try:
+            return cls(**d)
+        except TypeError as exc:
+            raise ParameterError(f"Invalid design configuration: {exc}.") from None
+
+
+def load_config(path: str | os.PathLike) -> DesignConfig:
+    """Read a :class:`DesignConfig` from a JSON or TOML file (by suffix)."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise ParameterError(f"The 'config' file '{p}' cannot be read: {exc.strerror or exc}.") from None
+    try:
+        d = tomllib.loads(text) if p.suffix.lower() == ".toml" else json.loads(text)
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ParameterError(f"The 'config' file '{p}' is not valid {'TOML' if p.suffix.lower() == '.toml' else 'JSON'}: {exc}.") from None
+    return DesignConfig.from_dict(d)

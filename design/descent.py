@@ -1,0 +1,182 @@
+"""The paper's stochastic descent over truth-table flips.
+
+At each iteration a free (non-input) node is drawn uniformly, then a row of its truth table
+uniformly; the entry is flipped and the new network is kept when its mean training error is not
+worse (``<=``) than the current one.  The topology never changes.  The schedule's phases run in
+order and the current network is re-evaluated when the phase (and so the training task) changes.
+
+The loop knows nothing of files or terminals: it reports to *callbacks* (:class:`Callback`), e.g. a
+progress bar or the MCAP search recorder of :mod:`design.search_log`.
+
+Reproducibility: the network and the move sequence come from ``SeedSequence(seed).spawn(2)``; the
+moves do not depend on the shortcuts, so a search with and without them is the same search.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from design.config import DesignConfig
+from design.evaluator import REJECTED_EARLY, FlipEvaluator
+from design.objective import TrialSets, make_sets
+from sim.kernel import kernel_network
+from sim.network import BooleanNetwork, random_network
+from sim.trials import batch_of
+
+__all__ = ["Callback", "DescentResult", "ITERATION_DTYPE", "run_descent", "initial_network", "run_streams"]
+
+#: One row of the search history.  ``status``: 0 evaluated in full, 1 rejected early, 2 unread entry
+#: (error known exactly without simulating).  ``candidate_error`` is NaN when rejected early.
+#: ``kind``: 0 truth-table flip (``row`` = the entry), 1 rewire (``row`` = -1 - slot, ``regulator`` = new one).
+ITERATION_DTYPE = np.dtype(
+    [
+        ("iteration", "<u4"),
+        ("phase", "u1"),
+        ("kind", "u1"),
+        ("node", "<i2"),
+        ("row", "<i4"),
+        ("regulator", "<i2"),
+        ("status", "u1"),
+        ("accepted", "u1"),
+        ("candidate_error", "<f8"),
+        ("current_error", "<f8"),
+    ]
+)
+
+
+class Callback:
+    """Hooks of a search; override what you need (all no-ops here)."""
+
+    def on_start(self, config: DesignConfig, network: BooleanNetwork, seed: int) -> None:
+        """Before the first phase."""
+
+    def on_phase(self, index: int, error: float) -> None:
+        """At the start of phase ``index``, with the current network's error on the new task."""
+
+    def on_iteration(self, record: np.void) -> None:
+        """After each iteration, with its row of :data:`ITERATION_DTYPE`."""
+
+    def on_end(self, result: DescentResult) -> None:
+        """After the last iteration."""
+
+
+@dataclass
+class DescentResult:
+    """Outcome of one search."""
+
+    network: BooleanNetwork
+    """The final network."""
+    initial_network: BooleanNetwork
+    """The starting network."""
+    error: float
+    """Final mean training error (last phase)."""
+    train_errors: np.ndarray
+    """Final per-trial training errors (last phase), shape (n_train,)."""
+    history: np.ndarray
+    """One row per iteration, dtype :data:`ITERATION_DTYPE`."""
+    phase_start_errors: list[float] = field(default_factory=list)
+    """The current network's error at the start of each phase."""
+    seed: int = 0
+    steps_simulated: int = 0
+    steps_full: int = 0
+
+    @property
+    def saved_fraction(self) -> float:
+        """Fraction of trial-steps the exact shortcuts saved."""
+        return 1.0 - self.steps_simulated / self.steps_full if self.steps_full else 0.0
+
+
+def run_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
+    """The two streams of a run: (network generator, move generator)."""
+    a, b = np.random.SeedSequence(int(seed)).spawn(2)
+    return np.random.default_rng(a), np.random.default_rng(b)
+
+
+def initial_network(config: DesignConfig, seed: int) -> BooleanNetwork:
+    """The random starting network of run ``seed`` (N, K, bias of ``config``; no self-loops)."""
+    g_net, _ = run_streams(seed)
+    c = config.coupling
+    net = random_network(config.n_nodes, config.k, config.bias, False, g_net, inputs=c.input_nodes, outputs=c.output_nodes)
+    net.metadata.update({"seed": int(seed), "origin": "random_network"})
+    return net
+
+
+def run_descent(
+    config: DesignConfig,
+    seed: int,
+    *,
+    network: BooleanNetwork | None = None,
+    sets: Sequence[TrialSets] | None = None,
+    callbacks: Sequence[Callback] = (),
+) -> DescentResult:
+    """Run one stochastic descent.
+
+    Parameters
+    ----------
+    config : DesignConfig
+    seed : int
+        The run's seed (initial network and moves).
+    network : BooleanNetwork, optional
+        Start from this network instead of the seed's random one (its topology is kept).
+    sets : sequence of TrialSets, optional
+        One per phase; default ``make_sets(phase.task, ..., config.set_seed)``.
+    callbacks : sequence of Callback
+
+    Returns
+    -------
+    DescentResult
+    """
+    c = config.coupling
+    net0 = network if network is not None else initial_network(config, seed)
+    c.check(net0.n)
+    if sets is None:
+        sets = [make_sets(p.task, net0.n, config.set_seed, config.n_train, 0) for p in config.schedule]
+    _, moves = run_streams(seed)
+    ev = FlipEvaluator(kernel_network(net0, c), c, config.world, shortcuts=config.shortcuts)
+    free = ev.kn.free
+    sizes = 1 << ev.kn.k
+    history = np.zeros(config.total_iterations, dtype=ITERATION_DTYPE)
+    for cb in callbacks:
+        cb.on_start(config, net0, seed)
+    starts = []
+    it = 0
+    for pi, phase in enumerate(config.schedule):
+        batch = batch_of(sets[pi].train, phase.task.steps, config.world, phase.task.alpha, net0.n)
+        starts.append(ev.set_batch(batch))
+        for cb in callbacks:
+            cb.on_phase(pi, ev.error)
+        for _ in range(phase.iterations):
+            node = int(free[moves.integers(free.size)])
+            row = int(moves.integers(sizes[node]))
+            status, cand = ev.propose_flip(node, row, ev.error)
+            accepted = status != REJECTED_EARLY and cand <= ev.error
+            if accepted:
+                ev.accept()
+            else:
+                ev.reject()
+            rec = history[it]
+            rec["iteration"], rec["phase"], rec["kind"], rec["node"], rec["row"], rec["regulator"] = it, pi, 0, node, row, -1
+            rec["status"], rec["accepted"], rec["candidate_error"], rec["current_error"] = status, accepted, cand, ev.error
+            for cb in callbacks:
+                cb.on_iteration(rec)
+            it += 1
+    final = net0.with_tables([ev.kn.tables[i, : 1 << len(r)] for i, r in enumerate(net0.regulators)])
+    final.metadata.update({"seed": int(seed), "origin": "stochastic descent", "train_error": ev.error})
+    result = DescentResult(
+        network=final,
+        initial_network=net0,
+        error=ev.error,
+        train_errors=np.asarray(ev.trial_errors),
+        history=history,
+        phase_start_errors=starts,
+        seed=int(seed),
+        steps_simulated=ev.steps_simulated,
+        steps_full=ev.steps_full,
+    )
+    for cb in callbacks:
+        cb.on_end(result)
+    return result
+

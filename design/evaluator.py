@@ -1,0 +1,176 @@
+"""Exact, fast evaluation of one-flip candidates for local search.
+
+:class:`FlipEvaluator` holds the current network (in the kernel's form, its truth tables edited in
+place), its error on the current phase's training batch and its complete trajectories.  With
+``shortcuts=True`` a candidate that flips entry ``(node, row)`` is evaluated exactly but cheaply
+(the kernel tracks which trial read which entry):
+
+1. *Unread entries.*  A trial that never read the entry keeps its trajectory and its score sums;
+   only the trials that read it are simulated again, and if no trial read it the candidate's error
+   is the current error and nothing is simulated.
+2. *Early rejection.*  A candidate is accepted when its error is ``<= threshold`` (the current error
+   for a descent; a drawn threshold for annealing); re-simulation stops as soon as a lower bound of
+   the mean error exceeds the threshold.
+
+With ``shortcuts=False`` every candidate is simulated in full by :func:`sim.kernel.evaluate`;
+tests check that both give the same search.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.coupling import Coupling
+from sim.kernel import KernelNetwork, evaluate
+from sim.scoring import errors_from_sums
+from sim.trials import TrialBatch
+from sim.world import WorldConfig
+
+__all__ = ["FlipEvaluator", "EVALUATED", "REJECTED_EARLY", "UNREAD"]
+
+EVALUATED = 0
+"""Status: the candidate was simulated in full."""
+REJECTED_EARLY = 1
+"""Status: the candidate was stopped when its error lower bound exceeded the threshold."""
+UNREAD = 2
+"""Status: the flipped entry was read by no trial, so the candidate's error is the current error."""
+
+
+@dataclass
+class _Pending:
+    kind: str  # "flip" | "rewire"
+    node: int
+    row: int = -1
+    slot: int = -1
+    old_regulator: int = -1
+    error: float = float("nan")
+    trials: np.ndarray | None = None
+    sums: np.ndarray | None = None
+    reads: np.ndarray | None = None
+
+
+class FlipEvaluator:
+    """Current network, its error, per-trial score sums and read sets, and exact evaluation of candidates.
+
+    Parameters
+    ----------
+    kn : KernelNetwork
+        The starting network (copied; the copy's ``tables`` and ``regs`` are edited in place).
+    coupling, world : the robot's coupling and physics.
+    shortcuts : bool, default=True
+    """
+
+    def __init__(self, kn: KernelNetwork, coupling: Coupling, world: WorldConfig, *, shortcuts: bool = True) -> None:
+        self.kn = KernelNetwork(np.array(kn.regs), kn.k, np.array(kn.tables), kn.free)
+        self.coupling = coupling
+        self.world = world
+        self.shortcuts = shortcuts
+        self.batch: TrialBatch | None = None
+        self.error = float("nan")
+        self.trial_errors: np.ndarray | None = None
+        self.steps_simulated = 0
+        self.steps_full = 0
+        self.sums: np.ndarray | None = None
+        self.reads: np.ndarray | None = None
+        self._pending: _Pending | None = None
+
+    def set_batch(self, batch: TrialBatch) -> float:
+        """Switch to a new training batch (a phase change) and re-evaluate the current network."""
+        self.batch = batch
+        ev = evaluate(self.kn, batch, self.coupling, self.world, track_reads=self.shortcuts)
+        self._count(ev.steps_simulated)
+        self.trial_errors, self.sums, self.reads = ev.errors, ev.sums, ev.reads
+        self.error = ev.mean_error
+        return self.error
+
+    def _count(self, simulated: int) -> None:
+        self.steps_simulated += simulated
+        self.steps_full += self.batch.n * self.batch.steps
+
+    def propose_flip(self, node: int, row: int, threshold: float) -> tuple[int, float]:
+        """Apply the flip of ``(node, row)`` and evaluate it against ``threshold``.
+
+        Returns
+        -------
+        status : int
+            :data:`EVALUATED`, :data:`REJECTED_EARLY` or :data:`UNREAD`.
+        error : float
+            The candidate's mean error (``nan`` when rejected early).
+
+        Call :meth:`accept` or :meth:`reject` next.
+        """
+        self.kn.tables[node, row] ^= 1
+        p = _Pending("flip", node, row)
+        self._pending = p
+        if not self.shortcuts:
+            return self._full(p)
+        affected = np.flatnonzero(self.reads[:, node, row])
+        if affected.size == 0:
+            self.steps_full += self.batch.n * self.batch.steps
+            p.error, p.trials, p.sums, p.reads = self.error, self.trial_errors, self.sums, self.reads
+            return UNREAD, self.error
+        return self._partial(p, threshold, None if affected.size == self.batch.n else affected)
+
+    def propose_rewire(self, node: int, slot: int, regulator: int, threshold: float) -> tuple[int, float]:
+        """Apply the rewiring of regulator ``slot`` of ``node`` to ``regulator`` and evaluate it in full."""
+        p = _Pending("rewire", node, slot=slot, old_regulator=int(self.kn.regs[node, slot]))
+        self.kn.regs[node, slot] = regulator
+        self._pending = p
+        if not self.shortcuts:
+            return self._full(p)
+        return self._partial(p, threshold, None)
+
+    def _partial(self, p: _Pending, threshold: float, affected: np.ndarray | None) -> tuple[int, float]:
+        """Simulate the ``affected`` trials (all if None) with early rejection; merge with the others."""
+        known = 0.0
+        if affected is not None:
+            keep = np.ones(self.batch.n, dtype=bool)
+            keep[affected] = False
+            known = float(self.trial_errors[keep].sum())
+        ev = evaluate(
+            self.kn, self.batch, self.coupling, self.world,
+            track_reads=True, bound=threshold, trials=affected, known_lb=known,
+        )
+        self._count(ev.steps_simulated)
+        if ev.rejected:
+            return REJECTED_EARLY, float("nan")
+        if affected is None:
+            sums, reads = ev.sums, ev.reads
+        else:
+            sums, reads = self.sums.copy(), self.reads.copy()
+            sums[affected] = ev.sums[affected]
+            reads[affected] = ev.reads[affected]
+        p.trials = errors_from_sums(sums, self.batch.coef)
+        p.sums, p.reads = sums, reads
+        p.error = float(np.mean(p.trials))
+        return EVALUATED, p.error
+
+    def _full(self, p: _Pending) -> tuple[int, float]:
+        ev = evaluate(self.kn, self.batch, self.coupling, self.world)
+        self._count(ev.steps_simulated)
+        p.trials, p.error = ev.errors, ev.mean_error
+        return EVALUATED, p.error
+
+    def accept(self) -> None:
+        """Keep the proposed candidate as the current network."""
+        p = self._pending
+        self.error, self.trial_errors = p.error, p.trials
+        if self.shortcuts:
+            self.sums, self.reads = p.sums, p.reads
+        self._pending = None
+
+    def reject(self) -> None:
+        """Undo the proposed candidate."""
+        p = self._pending
+        if p.kind == "flip":
+            self.kn.tables[p.node, p.row] ^= 1
+        else:
+            self.kn.regs[p.node, p.slot] = p.old_regulator
+        self._pending = None
+
+    @property
+    def saved_fraction(self) -> float:
+        """Fraction of trial-steps the shortcuts saved so far."""
+        return 1.0 - self.steps_simulated / self.steps_full if self.steps_full else 0.0
