@@ -1,0 +1,94 @@
+"""The MCAP recording format of bnrobotics: channel schemas, writers and readers.
+
+The bottom layer of the toolkit; it imports nothing else of ours.  See ``docs/log-format.md``.
+
+=========================  ================================================================
+module                     concept
+=========================  ================================================================
+:mod:`logs.errors`         the toolkit's exception hierarchy
+:mod:`logs.atomic`         atomic file output (temporary name, rename on success)
+:mod:`logs.jsonable`       numpy/Python values to strict JSON
+:mod:`logs.tables`         numpy structured arrays as MCAP message blocks
+:mod:`logs.foxglove_encoding`  Foxglove PosesInFrame / SceneUpdate protobuf messages
+:mod:`logs.logfile`        generic bnrobotics MCAP logs: :class:`LogWriter`, :func:`read_log`
+:mod:`logs.run`            the run recording: :class:`RunWriter`, :func:`read_run`
+:mod:`logs.bench`          recording throughput (``bnrobot bench``)
+=========================  ================================================================
+
+The names below are re-exported lazily, so that ``from logs.errors import ...`` (used by every
+other package) does not import pandas and mcap.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+_EXPORTS = {
+    "logs.errors": [
+        "BNRoboticsError", "ParameterError", "NetworkFormatError", "RecordingError",
+        "TruncatedRecordingWarning", "check_range",
+    ],
+    "logs.atomic": ["atomic_write", "atomic_write_text", "check_writable", "partial_path", "fsync_path", "fsync_dir"],
+    "logs.jsonable": ["to_jsonable", "json_dumps"],
+    "logs.tables": ["dtype_to_json", "dtype_from_json"],
+    "logs.foxglove_encoding": [
+        "ProtobufSchema", "encode_poses_in_frame", "encode_arena_scene", "poses_schema", "scene_update_schema",
+    ],
+    "logs.logfile": ["LogWriter", "LogFile", "ChannelInfo", "RawMessage", "read_log", "package_version"],
+    "logs.run": [
+        "STEP_FIELDS", "TRIAL_FIELDS", "step_dtype", "pack_states", "unpack_states", "step_rows",
+        "pose_topic", "RunWriter", "Run", "read_run",
+    ],
+}  # fmt: skip
+_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
+
+__all__ = [name for names in _EXPORTS.values() for name in names]
+
+
+def __getattr__(name: str) -> Any:
+    try:
+        module = _WHERE[name]
+    except KeyError:
+        raise AttributeError(f"module 'logs' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])
+
+
+if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
+    from logs.atomic import atomic_write, atomic_write_text, check_writable, fsync_dir, fsync_path, partial_path
+    from logs.errors import (
+        BNRoboticsError,
+        NetworkFormatError,
+        ParameterError,
+        RecordingError,
+        TruncatedRecordingWarning,
+        check_range,
+    )
+    from logs.foxglove_encoding import (
+        ProtobufSchema,
+        encode_arena_scene,
+        encode_poses_in_frame,
+        poses_schema,
+        scene_update_schema,
+    )
+    from logs.jsonable import json_dumps, to_jsonable
+    from logs.logfile import ChannelInfo, LogFile, LogWriter, RawMessage, package_version, read_log
+    from logs.run import (
+        STEP_FIELDS,
+        TRIAL_FIELDS,
+        Run,
+        RunWriter,
+        pack_states,
+        pose_topic,
+        read_run,
+        step_dtype,
+        step_rows,
+        unpack_states,
+    )
+    from logs.tables import dtype_from_json, dtype_to_json

@@ -1,0 +1,667 @@
+"""Generic bnrobotics MCAP logs: named channels of block tables, JSON and protobuf messages.
+
+:class:`LogWriter` writes one MCAP file (profile ``"bnrobotics"``) to a temporary name beside the
+target and renames it when closed without error.  :func:`read_log` reads any bnrobotics log back
+by its channels, including a file whose writer was killed: every complete chunk is read and a
+:class:`~logs.errors.TruncatedRecordingWarning` says what was lost.
+
+The run recording (:mod:`logs.run`) and the design layer's search log are built on these two.
+
+File layout
+-----------
+* Header: profile ``"bnrobotics"``, library ``"bnrobotics <version>"``.
+* Metadata record ``"bnrobotics.log"`` (written first): ``kind`` (``"run"``, ``"search"``, ...),
+  ``format_version`` and whatever string pairs the writer was given.
+* Channels and messages in chunks (lz4-compressed by default, with CRCs).
+* Metadata record ``"bnrobotics.end"`` (written last): ``complete`` = ``"true"`` when the writer
+  was closed normally, ``"false"`` and ``error`` when it was closed by an exception.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import os
+import warnings
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from importlib import metadata as _metadata
+from pathlib import Path
+from types import TracebackType
+from typing import Any, BinaryIO, NamedTuple
+
+import numpy as np
+from mcap.exceptions import EndOfFile, RecordLengthLimitExceeded
+from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.writer import CompressionType, Writer
+
+from logs.atomic import fsync_dir, check_writable, partial_path
+from logs.errors import ParameterError, RecordingError, TruncatedRecordingWarning
+from logs.foxglove_encoding import ProtobufSchema
+from logs.jsonable import json_dumps
+from logs.tables import (
+    BLOCK_ENCODING,
+    DTYPE_SCHEMA_ENCODING,
+    decode_blocks,
+    dtype_from_json,
+    dtype_to_json,
+    encode_block,
+    little_endian,
+)
+
+__all__ = [
+    "PROFILE",
+    "FORMAT_VERSION",
+    "COMPRESSIONS",
+    "LogWriter",
+    "LogFile",
+    "ChannelInfo",
+    "RawMessage",
+    "read_log",
+    "package_version",
+]
+
+log = logging.getLogger(__name__)
+
+PROFILE = "bnrobotics"
+"""MCAP header profile of every bnrobotics log."""
+
+FORMAT_VERSION = "1"
+"""Version of the channel layout written here; bumped on incompatible changes."""
+
+COMPRESSIONS = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD, "none": CompressionType.NONE}
+"""Chunk compressions by name (lz4 is the default: fastest to write at a 4-5× smaller file)."""
+
+_MAGIC = b"\x89MCAP0\r\n"
+
+
+def package_version() -> str:
+    """The installed ``bnrobotics`` version, or ``"unknown"`` when running from an uninstalled tree."""
+    try:
+        return _metadata.version("bnrobotics")
+    except _metadata.PackageNotFoundError:
+        return "unknown"
+
+
+# --------------------------------------------------------------------------------------- writing
+@dataclass
+class _OpenChannel:
+    id: int
+    kind: str  # "table", "json" or "raw"
+    dtype: np.dtype | None = None
+    count: int = 0
+
+
+class LogWriter:
+    """Write a bnrobotics MCAP log atomically: to ``.NAME.partial-XXXXXXXX``, renamed on close.
+
+    Use it as a context manager.  Leaving the ``with`` block normally finishes the file and
+    renames it onto ``path``; leaving it by an exception (``KeyboardInterrupt`` included) finishes
+    the partial file with an ``"bnrobotics.end"`` record saying ``complete=false`` and keeps it
+    under its partial name (or removes it if ``keep_partial=False``); ``path`` is never touched.
+    A killed process leaves the partial file without a summary; :func:`read_log` still reads
+    every chunk it completed.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The final file name (conventionally ``*.mcap``).
+    kind : str
+        What the log holds (``"run"``, ``"search"``, ...), stored in the ``"bnrobotics.log"``
+        metadata record and checked by readers.
+    overwrite : bool, default=False
+        Whether an existing ``path`` may be replaced (only when the log is complete).
+    compression : {"lz4", "zstd", "none"}, default="lz4"
+        Chunk compression.
+    chunk_size : int, default=1048576
+        Uncompressed bytes per chunk; a killed writer loses at most the chunk in progress.
+    info : mapping of str to str, optional
+        Extra pairs for the ``"bnrobotics.log"`` metadata record.
+    keep_partial : bool, default=True
+        Whether the partial file is kept when the writer is closed by an exception.
+
+    Attributes
+    ----------
+    path : Path
+        The final file name.
+    partial_path : Path
+        The temporary file being written.
+
+    Raises
+    ------
+    ParameterError
+        If ``path`` exists and ``overwrite`` is false, or a parameter is out of range.
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        kind: str,
+        overwrite: bool = False,
+        compression: str = "lz4",
+        chunk_size: int = 1 << 20,
+        info: Mapping[str, str] | None = None,
+        keep_partial: bool = True,
+    ) -> None:
+        if compression not in COMPRESSIONS:
+            raise ParameterError(f"The 'compression' parameter must be one of {sorted(COMPRESSIONS)}; got {compression!r}.")
+        if not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+            raise ParameterError(f"The 'chunk_size' parameter must be a positive integer; got {chunk_size!r}.")
+        if not isinstance(kind, str) or not kind:
+            raise ParameterError(f"The 'kind' parameter must be a non-empty string; got {kind!r}.")
+        start_info = {"kind": kind, "format_version": FORMAT_VERSION}
+        for k, v in (info or {}).items():
+            if not isinstance(k, str) or not isinstance(v, str):
+                raise ParameterError(f"The 'info' parameter must map strings to strings; got {k!r}: {v!r}.")
+            start_info[k] = v
+        self.path = check_writable(path, overwrite, name="path")
+        self.kind = kind
+        self._overwrite = overwrite
+        self._keep_partial = keep_partial
+        self.partial_path = partial_path(self.path)
+        self._file = open(self.partial_path, "wb")
+        self._writer = Writer(
+            self._file,
+            chunk_size=int(chunk_size),
+            compression=COMPRESSIONS[compression],
+            enable_crcs=True,
+        )
+        self._writer.start(profile=PROFILE, library=f"bnrobotics {package_version()}")
+        self._writer.add_metadata("bnrobotics.log", start_info)
+        self._file.flush()
+        self._channels: dict[str, _OpenChannel] = {}
+        self._closed = False
+
+    # -- context manager
+    def __enter__(self) -> LogWriter:
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort(f"{exc_type.__name__}: {exc}")
+
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` or :meth:`abort` has run."""
+        return self._closed
+
+    def has_channel(self, topic: str) -> bool:
+        """Whether ``topic`` has been added."""
+        return topic in self._channels
+
+    # -- channels
+    def _check_new(self, topic: str) -> None:
+        if self._closed:
+            raise RecordingError(f"The log '{self.path}' is closed.")
+        if not isinstance(topic, str) or not topic.startswith("/"):
+            raise ParameterError(f"The 'topic' parameter must be a string starting with '/'; got {topic!r}.")
+        if topic in self._channels:
+            raise ParameterError(f"The 'topic' parameter names a channel that exists already: {topic!r}.")
+
+    def add_table(
+        self,
+        topic: str,
+        dtype: np.dtype | Any,
+        *,
+        schema_name: str = "bnrobotics.Table",
+        metadata: Mapping[str, str] | None = None,
+    ) -> np.dtype:
+        """Add a table channel whose messages are blocks of rows of ``dtype``.
+
+        Parameters
+        ----------
+        topic : str
+            Channel topic, starting with ``/``.
+        dtype : numpy structured dtype
+            Row type; stored little-endian (see :mod:`logs.tables`).
+        schema_name : str, default="bnrobotics.Table"
+            Name of the schema record.
+        metadata : mapping of str to str, optional
+            Channel metadata.
+
+        Returns
+        -------
+        numpy.dtype
+            The dtype rows are stored as.
+        """
+        self._check_new(topic)
+        dt = little_endian(dtype)
+        schema_id = self._writer.register_schema(
+            schema_name, DTYPE_SCHEMA_ENCODING, json.dumps(dtype_to_json(dt)).encode()
+        )
+        cid = self._writer.register_channel(topic, BLOCK_ENCODING, schema_id, dict(metadata or {}))
+        self._channels[topic] = _OpenChannel(cid, "table", dt)
+        return dt
+
+    def add_json(
+        self,
+        topic: str,
+        schema: Mapping[str, Any] | None = None,
+        *,
+        schema_name: str | None = None,
+        metadata: Mapping[str, str] | None = None,
+    ) -> None:
+        """Add a JSON channel (message encoding ``"json"``, schema encoding ``"jsonschema"``).
+
+        Parameters
+        ----------
+        topic : str
+            Channel topic, starting with ``/``.
+        schema : mapping, optional
+            A JSON Schema for the messages; default ``{"type": "object"}``.
+        schema_name : str, optional
+            Name of the schema record; default ``"bnrobotics" + topic`` with ``/`` → ``.``.
+        metadata : mapping of str to str, optional
+            Channel metadata.
+        """
+        self._check_new(topic)
+        name = schema_name or "bnrobotics" + topic.replace("/", ".")
+        data = json_dumps(dict(schema) if schema is not None else {"type": "object"}, name="schema").encode()
+        schema_id = self._writer.register_schema(name, "jsonschema", data)
+        cid = self._writer.register_channel(topic, "json", schema_id, dict(metadata or {}))
+        self._channels[topic] = _OpenChannel(cid, "json")
+
+    def add_protobuf(self, topic: str, schema: ProtobufSchema, *, metadata: Mapping[str, str] | None = None) -> None:
+        """Add a protobuf channel, e.g. ``foxglove.PosesInFrame`` (see :mod:`logs.foxglove_encoding`)."""
+        self._check_new(topic)
+        schema_id = self._writer.register_schema(schema.name, schema.encoding, schema.data)
+        cid = self._writer.register_channel(topic, "protobuf", schema_id, dict(metadata or {}))
+        self._channels[topic] = _OpenChannel(cid, "raw")
+
+    # -- messages
+    def _channel(self, topic: str, kind: str) -> _OpenChannel:
+        if self._closed:
+            raise RecordingError(f"The log '{self.path}' is closed.")
+        try:
+            ch = self._channels[topic]
+        except KeyError:
+            raise ParameterError(f"The 'topic' parameter must name an added channel; got {topic!r}.") from None
+        if kind != "raw" and ch.kind != kind:
+            raise ParameterError(f"The channel {topic!r} holds {ch.kind} messages, not {kind}.")
+        return ch
+
+    def _add(self, ch: _OpenChannel, data: bytes, log_time: int) -> None:
+        self._writer.add_message(ch.id, log_time, data, log_time, ch.count)
+        ch.count += 1
+
+    def write_block(self, topic: str, block: np.ndarray, *, log_time: int = 0) -> None:
+        """Write ``block`` (rows of the channel's dtype, any length) as one message.
+
+        Parameters
+        ----------
+        topic : str
+            A table channel.
+        block : ndarray of shape (n,), structured
+            The rows.
+        log_time : int, default=0
+            Message time in nanoseconds.
+        """
+        ch = self._channel(topic, "table")
+        self._add(ch, encode_block(block, ch.dtype), int(log_time))
+
+    def write_json(self, topic: str, value: Any, *, log_time: int = 0) -> None:
+        """Write ``value`` (made JSON-serialisable by :func:`~logs.jsonable.to_jsonable`) as one message."""
+        ch = self._channel(topic, "json")
+        self._add(ch, json_dumps(value, name="value").encode(), int(log_time))
+
+    def write_message(self, topic: str, data: bytes, *, log_time: int = 0) -> None:
+        """Write already-encoded bytes (e.g. a protobuf message) as one message."""
+        ch = self._channel(topic, "raw")
+        self._add(ch, data, int(log_time))
+
+    def flush(self) -> None:
+        """Finish the chunk in progress and hand everything written so far to the operating system."""
+        if not self._closed:
+            self._writer.flush()
+
+    # -- closing
+    def _finish(self, end: dict[str, str]) -> None:
+        self._closed = True
+        try:
+            self._writer.flush()  # the last chunk goes before the end record
+            self._writer.add_metadata("bnrobotics.end", end)
+            self._writer.finish()
+            self._file.flush()
+            os.fsync(self._file.fileno())
+        finally:
+            self._file.close()
+
+    def close(self) -> Path:
+        """Finish the file and rename it onto :attr:`path`; returns :attr:`path`.
+
+        Raises
+        ------
+        RecordingError
+            If ``path`` appeared meanwhile and ``overwrite`` is false (the partial file is kept).
+        """
+        if self._closed:
+            return self.path
+        counts = {t: c.count for t, c in self._channels.items()}
+        self._finish({"complete": "true", "messages": json.dumps(counts)})
+        if not self._overwrite and self.path.exists():
+            raise RecordingError(
+                f"The file '{self.path}' appeared while recording and overwrite is false; "
+                f"the recording is kept at '{self.partial_path}'."
+            )
+        os.replace(self.partial_path, self.path)
+        fsync_dir(self.path.parent)
+        return self.path
+
+    def abort(self, reason: str = "aborted", *, keep: bool | None = None) -> Path | None:
+        """Finish the partial file marked incomplete; keep it (returned) or remove it.
+
+        ``keep`` overrides the writer's ``keep_partial``.  The final :attr:`path` is never touched.
+        """
+        if self._closed:
+            return None
+        try:
+            self._finish({"complete": "false", "error": str(reason)[:1000]})
+        except Exception:  # a failing disk must not hide the original error
+            log.exception("could not finish the partial log %s", self.partial_path)
+        if self._keep_partial if keep is None else keep:
+            log.warning("recording stopped (%s); the partial log is kept at %s", reason, self.partial_path)
+            return self.partial_path
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(self.partial_path)
+        return None
+
+
+# --------------------------------------------------------------------------------------- reading
+class RawMessage(NamedTuple):
+    """One message as stored: times in nanoseconds, payload bytes."""
+
+    log_time: int
+    publish_time: int
+    sequence: int
+    data: bytes
+
+
+@dataclass(frozen=True)
+class ChannelInfo:
+    """A channel of a log: topic, encodings, schema and metadata."""
+
+    id: int
+    topic: str
+    message_encoding: str
+    schema_name: str
+    schema_encoding: str
+    schema_data: bytes = field(repr=False)
+    metadata: dict[str, str]
+
+
+@dataclass
+class LogFile:
+    """The content of a bnrobotics log, by channel.
+
+    Attributes
+    ----------
+    path : Path
+    profile, library : str
+        From the MCAP header.
+    kind : str or None
+        From the ``"bnrobotics.log"`` metadata record.
+    info : dict of str to str
+        The ``"bnrobotics.log"`` record.
+    end : dict of str to str or None
+        The ``"bnrobotics.end"`` record (None if the writer never finished).
+    channels : dict of str to ChannelInfo
+        Every channel seen, by topic.
+    complete : bool
+        True when the file was finished normally and read to its end without damage.
+    problem : str or None
+        Why it is not complete.
+    """
+
+    path: Path
+    profile: str
+    library: str
+    kind: str | None
+    info: dict[str, str]
+    end: dict[str, str] | None
+    channels: dict[str, ChannelInfo]
+    complete: bool
+    problem: str | None
+    _messages: dict[str, list[RawMessage]] = field(repr=False, default_factory=dict)
+
+    @property
+    def topics(self) -> list[str]:
+        """Topics of all channels, in the order they appear."""
+        return list(self.channels)
+
+    def messages(self, topic: str) -> list[RawMessage]:
+        """The messages of ``topic`` in file order (empty if it has none).
+
+        Raises
+        ------
+        RecordingError
+            If the log has no channel ``topic``.
+        """
+        self._info(topic)
+        return self._messages.get(topic, [])
+
+    def _info(self, topic: str) -> ChannelInfo:
+        try:
+            return self.channels[topic]
+        except KeyError:
+            raise RecordingError(
+                f"The log '{self.path}' has no channel {topic!r}; it has {sorted(self.channels)}."
+            ) from None
+
+    def table_dtype(self, topic: str) -> np.dtype:
+        """The row dtype of the table channel ``topic``."""
+        ch = self._info(topic)
+        if ch.message_encoding != BLOCK_ENCODING:
+            raise RecordingError(f"The channel {topic!r} of '{self.path}' is not a table ({ch.message_encoding}).")
+        return dtype_from_json(ch.schema_data)
+
+    def table(self, topic: str) -> np.ndarray:
+        """All blocks of the table channel ``topic`` concatenated in file order.
+
+        Returns
+        -------
+        ndarray of shape (n_rows,), structured
+        """
+        dt = self.table_dtype(topic)
+        return decode_blocks([m.data for m in self.messages(topic)], dt, what=f"channel {topic!r} of '{self.path}'")
+
+    def json(self, topic: str) -> list[Any]:
+        """The decoded messages of the JSON channel ``topic`` in file order."""
+        ch = self._info(topic)
+        if ch.message_encoding != "json":
+            raise RecordingError(f"The channel {topic!r} of '{self.path}' is not JSON ({ch.message_encoding}).")
+        try:
+            return [json.loads(m.data) for m in self.messages(topic)]
+        except ValueError as exc:
+            raise RecordingError(f"A message of channel {topic!r} of '{self.path}' is not valid JSON: {exc}.") from None
+
+
+class _StrictStream:
+    """A file wrapper whose ``read`` raises ``EOFError`` on a short read (a record cut by truncation)."""
+
+    __slots__ = ("_f",)
+
+    def __init__(self, f: BinaryIO) -> None:
+        self._f = f
+
+    def read(self, n: int = -1) -> bytes:
+        data = self._f.read(n)
+        if n is not None and n >= 0 and len(data) < n:
+            raise EOFError(f"the file ends {n - len(data)} bytes into a record")
+        return data
+
+    def tell(self) -> int:
+        return self._f.tell()
+
+
+def read_log(
+    path: str | os.PathLike[str],
+    *,
+    topics: Iterable[str] | None = None,
+    kind: str | None = None,
+    warn: bool = True,
+    stacklevel: int = 2,
+) -> LogFile:
+    """Read a bnrobotics MCAP log by its channels.
+
+    The file is read sequentially, so a file without a summary (the writer was killed) or cut at
+    any byte reads back every complete chunk; the messages of a damaged or missing chunk are lost.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The MCAP file.
+    topics : iterable of str, optional
+        Keep only these topics' messages (all channels are still listed).
+    kind : str, optional
+        Require the log's kind (e.g. ``"run"``).
+    warn : bool, default=True
+        Issue :class:`~logs.errors.TruncatedRecordingWarning` when the log is not complete.
+    stacklevel : int, default=2
+        Passed to :func:`warnings.warn` (callers that wrap this function add one per level).
+
+    Returns
+    -------
+    LogFile
+
+    Raises
+    ------
+    RecordingError
+        If the file is missing or unreadable, is not MCAP, is not a bnrobotics log, or is not of
+        the required ``kind``.
+
+    Warns
+    -----
+    TruncatedRecordingWarning
+        If the file is truncated, damaged, or was closed by an error.
+    """
+    p = Path(path)
+    keep = None if topics is None else set(topics)
+    try:
+        f = open(p, "rb")
+    except FileNotFoundError:
+        raise RecordingError(f"The recording '{p}' does not exist.") from None
+    except IsADirectoryError:
+        raise RecordingError(f"The recording '{p}' is a directory, not an MCAP file.") from None
+    except OSError as exc:
+        raise RecordingError(f"The recording '{p}' cannot be opened: {exc.strerror or exc}.") from None
+    with f:
+        size = os.fstat(f.fileno()).st_size
+        if f.read(len(_MAGIC)) != _MAGIC:
+            raise RecordingError(f"The file '{p}' is not an MCAP file (it does not start with the MCAP magic bytes).")
+        f.seek(0)
+        stream = _StrictStream(f)
+        reader = StreamReader(stream, emit_chunks=True, record_size_limit=size)  # type: ignore[arg-type]
+        schemas: dict[int, Schema] = {}
+        channels: dict[int, ChannelInfo] = {}
+        by_topic: dict[str, ChannelInfo] = {}
+        messages: dict[str, list[RawMessage]] = {}
+        meta: dict[str, dict[str, str]] = {}
+        header: Header | None = None
+        footer = False
+        problem: str | None = None
+        n_chunks = 0
+
+        def take(rec: Any) -> None:
+            if isinstance(rec, Message):
+                ch = channels.get(rec.channel_id)
+                if ch is not None and (keep is None or ch.topic in keep):
+                    messages.setdefault(ch.topic, []).append(
+                        RawMessage(rec.log_time, rec.publish_time, rec.sequence, rec.data)
+                    )
+            elif isinstance(rec, Schema):
+                schemas[rec.id] = rec
+            elif isinstance(rec, Channel):
+                sc = schemas.get(rec.schema_id)
+                info = ChannelInfo(
+                    rec.id,
+                    rec.topic,
+                    rec.message_encoding,
+                    sc.name if sc else "",
+                    sc.encoding if sc else "",
+                    bytes(sc.data) if sc else b"",
+                    dict(rec.metadata),
+                )
+                channels[rec.id] = info
+                by_topic.setdefault(rec.topic, info)
+
+        records = reader.records
+        while True:
+            offset = f.tell()
+            try:
+                rec = next(records)
+            except StopIteration:
+                break
+            except Exception as exc:  # any failure to parse bytes means a cut or damaged file
+                if header is None:
+                    raise RecordingError(f"The file '{p}' is not a readable MCAP file: {exc}.") from None
+                if isinstance(exc, (EOFError, EndOfFile, RecordLengthLimitExceeded)):
+                    problem = f"the file ends inside a record at byte {offset} of {size}"
+                else:
+                    problem = f"the file is damaged at byte {offset} of {size} ({type(exc).__name__}: {exc})"
+                break
+            if isinstance(rec, Header):
+                header = rec
+                if rec.profile != PROFILE:
+                    raise RecordingError(
+                        f"The file '{p}' is an MCAP file but not a bnrobotics log "
+                        f"(profile {rec.profile!r}, written by {rec.library!r})."
+                    )
+            elif isinstance(rec, Chunk):
+                try:
+                    inner = breakup_chunk(rec, validate_crc=True)
+                except Exception as exc:
+                    problem = f"the chunk at byte {offset} is damaged ({type(exc).__name__}: {exc})"
+                    break
+                n_chunks += 1
+                for r in inner:
+                    take(r)
+            elif isinstance(rec, Metadata):
+                meta[rec.name] = dict(rec.metadata)
+            elif isinstance(rec, Footer):
+                footer = True
+            else:
+                take(rec)
+        if header is None:  # pragma: no cover - the magic was there but no header followed
+            raise RecordingError(f"The file '{p}' is not a readable MCAP file (no header record).")
+        if problem is None and not footer:
+            problem = f"the file ends at byte {size} before the MCAP footer"
+        info = meta.get("bnrobotics.log")
+        if info is None:
+            if problem is None:
+                raise RecordingError(f"The file '{p}' is a bnrobotics-profile MCAP file without its 'bnrobotics.log' record.")
+            info = {}
+        file_kind = info.get("kind")
+        if kind is not None and file_kind is not None and file_kind != kind:
+            raise RecordingError(f"The file '{p}' is a bnrobotics {file_kind} log, not a {kind} log.")
+        end = meta.get("bnrobotics.end")
+        if problem is None and end is not None and end.get("complete") != "true":
+            problem = f"the writer stopped with an error ({end.get('error', 'unknown')})"
+        elif problem is None and end is None:
+            problem = "the writer did not finish the log"
+        n_read = sum(len(v) for v in messages.values())
+        if problem is not None and warn:
+            warnings.warn(
+                f"The recording '{p}' is incomplete: {problem}; read the {n_read} messages of its "
+                f"{n_chunks} complete chunks.",
+                TruncatedRecordingWarning,
+                stacklevel=stacklevel,
+            )
+        return LogFile(
+            path=p,
+            profile=header.profile,
+            library=header.library,
+            kind=file_kind,
+            info=info,
+            end=end,
+            channels=by_topic,
+            complete=problem is None,
+            problem=problem,
+            _messages=messages,
+        )

@@ -1,0 +1,657 @@
+"""The run recording: every control step of every trial of a BN-controlled e-puck, in one MCAP file.
+
+See ``docs/log-format.md`` for the channels and exactly what a step row holds.  In short:
+
+* ``/meta`` (JSON, one message): the caller's run description (configuration, seed, version).
+* ``/network`` (JSON, one message): the network's JSON dict.
+* ``/steps`` (block table, :func:`step_dtype`): one row per trial and step.
+* ``/trials`` (JSON, one message per trial): the trial's spec and its error E.
+* ``/trial/<i>/poses`` (``foxglove.PosesInFrame``): the poses of trial *i*, one message per block.
+* ``/arena`` (``foxglove.SceneUpdate``, optional): the walls and the light.
+
+Time stamps are simulated time within the trial, ``step * dt`` in nanoseconds, so all trials
+share one time axis in Foxglove.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from functools import cached_property
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from logs.errors import ParameterError, RecordingError
+from logs.foxglove_encoding import (
+    encode_arena_scene,
+    encode_poses_in_frame,
+    poses_schema,
+    scene_update_schema,
+)
+from logs.jsonable import json_dumps
+from logs.logfile import LogFile, LogWriter, package_version, read_log
+
+__all__ = [
+    "STEP_FIELDS",
+    "TRIAL_FIELDS",
+    "META_TOPIC",
+    "NETWORK_TOPIC",
+    "STEPS_TOPIC",
+    "TRIALS_TOPIC",
+    "SCENE_TOPIC",
+    "STEP_SCHEMA",
+    "pose_topic",
+    "step_dtype",
+    "pack_states",
+    "unpack_states",
+    "step_rows",
+    "RunWriter",
+    "Run",
+    "read_run",
+]
+
+META_TOPIC = "/meta"
+NETWORK_TOPIC = "/network"
+STEPS_TOPIC = "/steps"
+TRIALS_TOPIC = "/trials"
+SCENE_TOPIC = "/arena"
+STEP_SCHEMA = "bnrobotics.RunStep"
+KIND = "run"
+
+STEP_FIELDS = ("trial", "step", "pos_x", "pos_y", "heading", "sector", "sound", "left", "right", "score")
+"""Scalar fields of a step row, in order; the packed BN state ``state`` follows."""
+
+TRIAL_FIELDS = ("trial", "pos_x", "pos_y", "heading", "clap_step", "perturb_step", "perturb_angle", "error")
+"""Keys every trial row must have (more JSON-serialisable keys are welcome)."""
+
+_TRIAL_SCHEMA = {
+    "title": "bnrobotics trial",
+    "type": "object",
+    "properties": {
+        "trial": {"type": "integer", "description": "trial index, 0-based"},
+        "pos_x": {"type": "number", "description": "initial x (m)"},
+        "pos_y": {"type": "number", "description": "initial y (m)"},
+        "heading": {"type": "number", "description": "initial heading (rad, counter-clockwise from +x)"},
+        "clap_step": {"type": ["integer", "null"], "description": "clap step t_c in 1..T; null: no clap"},
+        "perturb_step": {"type": ["integer", "null"], "description": "step of the rotation; null: none"},
+        "perturb_angle": {"type": ["number", "null"], "description": "rotation angle (rad)"},
+        "error": {"type": ["number", "null"], "description": "trial error E in [0, 1]"},
+    },
+    "required": list(TRIAL_FIELDS),
+}
+
+
+def pose_topic(trial: int) -> str:
+    """The Foxglove pose channel of a trial: ``/trial/<trial>/poses``."""
+    return f"/trial/{int(trial)}/poses"
+
+
+def step_dtype(n_nodes: int) -> np.dtype:
+    """The row type of the ``/steps`` table for a network of ``n_nodes`` nodes.
+
+    ========  =================  ===========================================================
+    field     dtype              meaning
+    ========  =================  ===========================================================
+    trial     ``<u4``            trial index, 0-based
+    step      ``<u4``            control step t, 1..T
+    pos_x     ``<f8``            x of the pose at which the sensors were read (m)
+    pos_y     ``<f8``            y of that pose (m)
+    heading   ``<f8``            heading of that pose (rad, counter-clockwise from +x)
+    sector    ``u1``             light sector read, 1..8
+    sound     ``u1``             sound read, 0/1
+    left      ``u1``             left wheel command of the new state, 0/1
+    right     ``u1``             right wheel command of the new state, 0/1
+    score     ``u1``             s_t of the move that followed, 0/1
+    state     ``u1[ceil(N/8)]``  BN state after the step's update, packed (:func:`pack_states`)
+    ========  =================  ===========================================================
+
+    The dtype is packed (no padding): 37 + ceil(N/8) bytes per row, 40 for N = 20.
+
+    Parameters
+    ----------
+    n_nodes : int
+        Number of network nodes N >= 1.
+
+    Returns
+    -------
+    numpy.dtype
+
+    Examples
+    --------
+    >>> step_dtype(20).itemsize
+    40
+    >>> step_dtype(13)["state"].shape
+    (2,)
+    """
+    if isinstance(n_nodes, bool) or not isinstance(n_nodes, (int, np.integer)) or n_nodes < 1:
+        raise ParameterError(f"The 'n_nodes' parameter must be a positive integer; got {n_nodes!r}.")
+    return np.dtype(
+        [
+            ("trial", "<u4"),
+            ("step", "<u4"),
+            ("pos_x", "<f8"),
+            ("pos_y", "<f8"),
+            ("heading", "<f8"),
+            ("sector", "u1"),
+            ("sound", "u1"),
+            ("left", "u1"),
+            ("right", "u1"),
+            ("score", "u1"),
+            ("state", "u1", ((int(n_nodes) + 7) // 8,)),
+        ]
+    )
+
+
+def pack_states(states: np.ndarray) -> np.ndarray:
+    """Pack BN states into bytes: node j (0-based) is bit ``j % 8`` of byte ``j // 8``.
+
+    Parameters
+    ----------
+    states : array_like of shape (n, N), dtype=bool or 0/1 integers
+
+    Returns
+    -------
+    ndarray of shape (n, ceil(N / 8)), dtype=uint8
+
+    Examples
+    --------
+    >>> pack_states([[1, 0, 0, 0, 0, 0, 0, 0, 1]]).tolist()
+    [[1, 1]]
+    """
+    a = np.asarray(states)
+    if a.ndim != 2:
+        raise ParameterError(f"The 'states' parameter must have shape (n, N); got shape {a.shape}.")
+    return np.packbits(a.astype(bool, copy=False), axis=1, bitorder="little")
+
+
+def unpack_states(packed: np.ndarray, n_nodes: int) -> np.ndarray:
+    """Inverse of :func:`pack_states`.
+
+    Parameters
+    ----------
+    packed : ndarray of shape (n, ceil(N / 8)), dtype=uint8
+    n_nodes : int
+        N.
+
+    Returns
+    -------
+    ndarray of shape (n, N), dtype=uint8
+        0/1 values.
+    """
+    return np.unpackbits(np.asarray(packed, dtype=np.uint8), axis=1, count=int(n_nodes), bitorder="little")
+
+
+def step_rows(
+    states: np.ndarray,
+    pose: np.ndarray,
+    sector: np.ndarray,
+    sound: np.ndarray,
+    left: np.ndarray,
+    right: np.ndarray,
+    score: np.ndarray,
+    *,
+    trials: Sequence[int] | np.ndarray | None = None,
+) -> np.ndarray:
+    """Build step rows from per-trial arrays (the layout of a runner's trace).
+
+    Parameters
+    ----------
+    states : ndarray of shape (n, T, N), dtype=bool or uint8
+        BN state after each step's update.
+    pose : ndarray of shape (n, T, 3), dtype=float
+        ``(x, y, heading)`` at which the sensors were read.
+    sector, sound, left, right, score : ndarray of shape (n, T), integer
+        Sensor readings, wheel commands and scores.
+    trials : sequence of int of length n, optional
+        Trial indices of the n trials; default ``0 .. n-1``.
+
+    Returns
+    -------
+    ndarray of shape (n * T,), dtype=step_dtype(N)
+        Trial-major rows, steps numbered 1..T.
+
+    Raises
+    ------
+    ParameterError
+        If the shapes disagree.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> n, T, N = 2, 3, 5
+    >>> z = np.zeros((n, T), np.uint8)
+    >>> rows = step_rows(np.ones((n, T, N), bool), np.zeros((n, T, 3)), z + 1, z, z, z, z, trials=[4, 7])
+    >>> rows["trial"].tolist(), rows["step"].tolist(), rows["state"][0].tolist()
+    ([4, 4, 4, 7, 7, 7], [1, 2, 3, 1, 2, 3], [31])
+    """
+    states = np.asarray(states)
+    pose = np.asarray(pose)
+    if states.ndim != 3:
+        raise ParameterError(f"The 'states' parameter must have shape (n, T, N); got shape {states.shape}.")
+    n, T, N = states.shape
+    if pose.shape != (n, T, 3):
+        raise ParameterError(f"The 'pose' parameter must have shape {(n, T, 3)}; got shape {pose.shape}.")
+    named = {"sector": sector, "sound": sound, "left": left, "right": right, "score": score}
+    for name, arr in named.items():
+        if np.shape(arr) != (n, T):
+            raise ParameterError(f"The '{name}' parameter must have shape {(n, T)}; got shape {np.shape(arr)}.")
+    trial_ids = np.arange(n) if trials is None else np.asarray(trials)
+    if trial_ids.shape != (n,):
+        raise ParameterError(f"The 'trials' parameter must have length {n}; got shape {trial_ids.shape}.")
+    rows = np.empty(n * T, step_dtype(N))
+    rows["trial"] = np.repeat(trial_ids, T)
+    rows["step"] = np.tile(np.arange(1, T + 1, dtype=np.uint32), n)
+    flat_pose = pose.reshape(n * T, 3)
+    rows["pos_x"], rows["pos_y"], rows["heading"] = flat_pose[:, 0], flat_pose[:, 1], flat_pose[:, 2]
+    for name, arr in named.items():
+        rows[name] = np.asarray(arr).reshape(n * T)
+    rows["state"] = pack_states(states.reshape(n * T, N))
+    return rows
+
+
+def _n_nodes_from(network: Mapping[str, Any], n_nodes: int | None) -> int:
+    if n_nodes is not None:
+        step_dtype(n_nodes)  # validates
+        return int(n_nodes)
+    if isinstance(network.get("n"), int):
+        return int(network["n"])
+    if isinstance(network.get("regulators"), list):
+        return len(network["regulators"])
+    raise ParameterError(
+        "The 'n_nodes' parameter is required when the 'network' dict has neither 'n' nor 'regulators'."
+    )
+
+
+def _check_pair(name: str, value: Sequence[float] | None, size: int) -> tuple[float, ...] | None:
+    if value is None:
+        return None
+    try:
+        t = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"The '{name}' parameter must be a sequence of {size} numbers; got {value!r}.") from None
+    if len(t) != size or not all(np.isfinite(t)):
+        raise ParameterError(f"The '{name}' parameter must be a sequence of {size} finite numbers; got {value!r}.")
+    return t
+
+
+class RunWriter:
+    """Record a run (trials of one network) to an MCAP file, atomically.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Output file (``*.mcap``); written to ``.NAME.partial-XXXXXXXX`` and renamed on success.
+    meta : dict
+        JSON-serialisable run description (configuration, seed, package version, ...), written
+        first on ``/meta``.
+    network : dict
+        The network's JSON dict, written on ``/network``.
+    n_nodes : int, optional
+        N; default ``network["n"]`` or ``len(network["regulators"])``.
+    dt : float, default=0.1
+        Control step in seconds; message times are ``step * dt``.
+    overwrite : bool, default=False
+        Whether an existing ``path`` may be replaced (only by a complete recording).
+    block_size : int, default=1000
+        Most rows per ``/steps`` message; :meth:`write_steps` splits larger blocks.
+    poses : bool, default=True
+        Whether to write the Foxglove ``/trial/<i>/poses`` channels.
+    pose_stride : int, default=1
+        Write the pose of every ``pose_stride``-th step (steps 1, 1 + stride, ...) on the Foxglove
+        channels; the exact poses of every step are in ``/steps`` regardless.  The pose channels are
+        about half of the writing time, so a stride of 5 nearly doubles the write rate.
+    arena : sequence of 4 floats, optional
+        ``(xmin, ymin, xmax, ymax)`` of the walls; with it a ``/arena`` SceneUpdate is written.
+    light : sequence of 2 floats, optional
+        ``(x, y)`` of the light, drawn in the ``/arena`` scene.
+    compression : {"lz4", "zstd", "none"}, default="lz4"
+        Chunk compression.
+    chunk_size : int, default=1048576
+        Uncompressed bytes per MCAP chunk (a killed writer loses at most one chunk).
+    keep_partial : bool, default=True
+        Whether the partial file is kept when the ``with`` block raises.
+
+    Raises
+    ------
+    ParameterError
+        If ``path`` exists and ``overwrite`` is false, or a parameter is invalid.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, numpy as np
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "run.mcap"
+    >>> with RunWriter(out, meta={"seed": 1}, network={"n": 3}) as w:
+    ...     block = np.zeros(5, step_dtype(3))
+    ...     block["step"] = np.arange(1, 6)
+    ...     w.write_steps(block)
+    ...     w.write_trial(dict(trial=0, pos_x=0.1, pos_y=0.1, heading=0.0, clap_step=None,
+    ...                        perturb_step=None, perturb_angle=None, error=0.5))
+    >>> run = read_run(out)
+    >>> run.steps.shape, list(run.steps.columns[-3:])
+    ((5, 13), ['x1', 'x2', 'x3'])
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        meta: Mapping[str, Any],
+        network: Mapping[str, Any],
+        n_nodes: int | None = None,
+        dt: float = 0.1,
+        overwrite: bool = False,
+        block_size: int = 1000,
+        poses: bool = True,
+        pose_stride: int = 1,
+        arena: Sequence[float] | None = None,
+        light: Sequence[float] | None = None,
+        compression: str = "lz4",
+        chunk_size: int = 1 << 20,
+        keep_partial: bool = True,
+    ) -> None:
+        if not isinstance(meta, Mapping):
+            raise ParameterError(f"The 'meta' parameter must be a dict; got {type(meta).__name__}.")
+        if not isinstance(network, Mapping):
+            raise ParameterError(f"The 'network' parameter must be a dict; got {type(network).__name__}.")
+        self.n_nodes = _n_nodes_from(network, n_nodes)
+        if not isinstance(dt, (int, float, np.floating, np.integer)) or not (np.isfinite(dt) and dt > 0):
+            raise ParameterError(f"The 'dt' parameter must be a positive number of seconds; got {dt!r}.")
+        if isinstance(block_size, bool) or not isinstance(block_size, (int, np.integer)) or block_size < 1:
+            raise ParameterError(f"The 'block_size' parameter must be a positive integer; got {block_size!r}.")
+        if isinstance(pose_stride, bool) or not isinstance(pose_stride, (int, np.integer)) or pose_stride < 1:
+            raise ParameterError(f"The 'pose_stride' parameter must be a positive integer; got {pose_stride!r}.")
+        self.pose_stride = int(pose_stride)
+        arena_t = _check_pair("arena", arena, 4)
+        light_t = _check_pair("light", light, 2)
+        self.dt = float(dt)
+        self.dt_ns = int(round(self.dt * 1e9))
+        self.block_size = int(block_size)
+        self.dtype = step_dtype(self.n_nodes)
+        self._poses = bool(poses)
+        meta_json = json_dumps(dict(meta), name="meta").encode()
+        network_json = json_dumps(dict(network), name="network").encode()
+        self._log = LogWriter(
+            path,
+            kind=KIND,
+            overwrite=overwrite,
+            compression=compression,
+            chunk_size=chunk_size,
+            keep_partial=keep_partial,
+            info={"n_nodes": str(self.n_nodes), "dt_ns": str(self.dt_ns), "bnrobotics_version": package_version()},
+        )
+        try:
+            log = self._log
+            log.add_json(META_TOPIC, {"title": "bnrobotics run description", "type": "object"}, schema_name="bnrobotics.RunMeta")
+            log.write_message(META_TOPIC, meta_json)
+            log.add_json(NETWORK_TOPIC, {"title": "bnrobotics network", "type": "object"}, schema_name="bnrobotics.Network")
+            log.write_message(NETWORK_TOPIC, network_json)
+            log.add_table(STEPS_TOPIC, self.dtype, schema_name=STEP_SCHEMA, metadata={"n_nodes": str(self.n_nodes)})
+            log.add_json(TRIALS_TOPIC, _TRIAL_SCHEMA, schema_name="bnrobotics.Trial")
+            if arena_t is not None:
+                log.add_protobuf(SCENE_TOPIC, scene_update_schema())
+                log.write_message(SCENE_TOPIC, encode_arena_scene(arena_t, light_t))
+            if self._poses:
+                self._pose_schema = poses_schema()
+            log.flush()  # the run description is on disk before any step
+        except BaseException as exc:
+            self._log.abort(f"{type(exc).__name__}: {exc}", keep=False)
+            raise
+        self._rows = 0
+        self._trials = 0
+
+    # -- context manager
+    def __enter__(self) -> RunWriter:
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self._log.__exit__(exc_type, exc, tb)
+
+    @property
+    def path(self) -> Path:
+        """The final file name."""
+        return self._log.path
+
+    @property
+    def partial_path(self) -> Path:
+        """The temporary file being written (kept there if the recording fails)."""
+        return self._log.partial_path
+
+    @property
+    def n_rows(self) -> int:
+        """Step rows written so far."""
+        return self._rows
+
+    def write_steps(self, block: np.ndarray) -> None:
+        """Write step rows (any number, any trials) as ``/steps`` blocks of at most ``block_size`` rows.
+
+        Parameters
+        ----------
+        block : ndarray of shape (n,), dtype=step_dtype(n_nodes)
+            The rows, usually one trial's steps 1..T in order (see :func:`step_dtype`).
+
+        Raises
+        ------
+        ParameterError
+            If ``block`` is not a one-dimensional array of :func:`step_dtype` rows.
+        """
+        if not isinstance(block, np.ndarray) or block.ndim != 1 or block.dtype != self.dtype:
+            got = f"dtype {block.dtype} and shape {block.shape}" if isinstance(block, np.ndarray) else type(block).__name__
+            raise ParameterError(
+                f"The 'block' parameter must be a one-dimensional array of step_dtype({self.n_nodes}); got {got}."
+            )
+        log = self._log
+        bs = self.block_size
+        for start in range(0, len(block), bs):
+            sub = block[start : start + bs]
+            t0 = int(sub["step"][0]) * self.dt_ns
+            log.write_block(STEPS_TOPIC, sub, log_time=t0)
+            if self._poses:
+                self._write_poses(sub)
+            self._rows += len(sub)
+
+    def _write_poses(self, sub: np.ndarray) -> None:
+        trial = sub["trial"]
+        if trial[0] == trial[-1] and (trial == trial[0]).all():
+            bounds = [0, len(sub)]
+        else:
+            bounds = [0, *(np.flatnonzero(trial[1:] != trial[:-1]) + 1).tolist(), len(sub)]
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            seg = sub[a:b]
+            if self.pose_stride > 1:
+                seg = seg[(seg["step"] - 1) % self.pose_stride == 0]
+                if not len(seg):
+                    continue
+            topic = pose_topic(seg["trial"][0])
+            if not self._log.has_channel(topic):
+                self._log.add_protobuf(topic, self._pose_schema)
+            t0 = int(seg["step"][0]) * self.dt_ns
+            data = encode_poses_in_frame(seg["pos_x"], seg["pos_y"], seg["heading"], time_ns=t0, frame_id="arena")
+            self._log.write_message(topic, data, log_time=t0)
+
+    def write_trial(self, row: Mapping[str, Any]) -> None:
+        """Write one trial's row on ``/trials``: its spec and error E.
+
+        Parameters
+        ----------
+        row : dict
+            Must hold :data:`TRIAL_FIELDS` (``trial, pos_x, pos_y, heading`` of the initial pose,
+            ``clap_step, perturb_step, perturb_angle`` (None when absent) and ``error``); any
+            further JSON-serialisable keys (``claps``, ``state0``, ``noise_seed``, ...) are kept.
+
+        Raises
+        ------
+        ParameterError
+            If a required key is missing or a value is not JSON-serialisable.
+        """
+        if not isinstance(row, Mapping):
+            raise ParameterError(f"The 'row' parameter must be a dict; got {type(row).__name__}.")
+        missing = [k for k in TRIAL_FIELDS if k not in row]
+        if missing:
+            raise ParameterError(f"The 'row' parameter must have the keys {list(TRIAL_FIELDS)}; missing {missing}.")
+        self._log.write_message(TRIALS_TOPIC, json_dumps(dict(row), name="row").encode())
+        self._trials += 1
+
+    def flush(self) -> None:
+        """Finish the chunk in progress and hand it to the operating system."""
+        self._log.flush()
+
+    def close(self) -> Path:
+        """Finish the recording and rename it onto :attr:`path`; returns :attr:`path`."""
+        return self._log.close()
+
+    def abort(self, reason: str = "aborted") -> Path | None:
+        """Stop recording; the partial file is kept (returned) or removed, :attr:`path` untouched."""
+        return self._log.abort(reason)
+
+
+class Run:
+    """A run recording read back by :func:`read_run`.
+
+    Attributes
+    ----------
+    path : Path
+        The file.
+    meta : dict
+        The ``/meta`` message (empty if the file lost it).
+    network : dict
+        The ``/network`` message.
+    n_nodes : int
+        N.
+    dt : float
+        Control step (s).
+    trials : pandas.DataFrame
+        One row per trial, sorted by ``trial``: at least :data:`TRIAL_FIELDS`, then any extra keys.
+    table : ndarray of shape (n_rows,), dtype=step_dtype(n_nodes)
+        The raw step rows, sorted by (trial, step).
+    complete : bool
+        False when the file was truncated or the writer failed (a warning was issued).
+    log : LogFile
+        The generic view of the file.
+    """
+
+    def __init__(self, log: LogFile, meta: dict, network: dict, n_nodes: int, dt: float, table: np.ndarray, trials: pd.DataFrame):
+        self.path = log.path
+        self.log = log
+        self.meta = meta
+        self.network = network
+        self.n_nodes = n_nodes
+        self.dt = dt
+        self.table = table
+        self.trials = trials
+        self.complete = log.complete
+
+    def __repr__(self) -> str:
+        return (
+            f"Run(path='{self.path}', n_nodes={self.n_nodes}, trials={len(self.trials)}, "
+            f"steps={len(self.table)}, complete={self.complete})"
+        )
+
+    def states(self) -> np.ndarray:
+        """BN states of all step rows (in the order of :attr:`steps`).
+
+        Returns
+        -------
+        ndarray of shape (n_rows, n_nodes), dtype=uint8
+        """
+        return unpack_states(self.table["state"], self.n_nodes)
+
+    @cached_property
+    def steps(self) -> pd.DataFrame:
+        """One row per trial and step: ``trial, step, pos_x, pos_y, heading, sector, sound, left,
+        right, score, x1 .. xN`` (dtypes as in :func:`step_dtype`; ``x`` columns uint8 0/1)."""
+        cols: dict[str, np.ndarray] = {name: self.table[name] for name in STEP_FIELDS}
+        states = self.states()
+        for j in range(self.n_nodes):
+            cols[f"x{j + 1}"] = states[:, j]
+        return pd.DataFrame(cols, copy=True)
+
+    def trial_steps(self, trial: int) -> pd.DataFrame:
+        """The :attr:`steps` rows of one trial (index reset)."""
+        s = self.steps
+        return s[s["trial"] == trial].reset_index(drop=True)
+
+
+def _trials_frame(rows: list[Any]) -> pd.DataFrame:
+    rows = [r for r in rows if isinstance(r, dict)]
+    extra: list[str] = []
+    for r in rows:
+        for k in r:
+            if k not in TRIAL_FIELDS and k not in extra:
+                extra.append(k)
+    columns = [*TRIAL_FIELDS, *extra]
+    frame = pd.DataFrame.from_records(rows, columns=columns) if rows else pd.DataFrame({c: [] for c in columns})
+    if len(frame):
+        frame = frame.sort_values("trial", kind="stable").reset_index(drop=True)
+    return frame
+
+
+def read_run(path: str | os.PathLike[str], *, warn: bool = True) -> Run:
+    """Read a run recording written by :class:`RunWriter`.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The ``.mcap`` file (a ``.partial`` file of a killed writer works too).
+    warn : bool, default=True
+        Warn (:class:`~logs.errors.TruncatedRecordingWarning`) when the file is incomplete.
+
+    Returns
+    -------
+    Run
+
+    Raises
+    ------
+    RecordingError
+        If the file is missing, not MCAP, not a bnrobotics log, or not a run recording.
+
+    Warns
+    -----
+    TruncatedRecordingWarning
+        If the file is truncated or damaged (every complete block is still read) or its writer
+        stopped with an error.
+    """
+    log = read_log(path, topics=(META_TOPIC, NETWORK_TOPIC, STEPS_TOPIC, TRIALS_TOPIC), kind=KIND, warn=warn, stacklevel=3)
+    p = log.path
+    if log.kind is None and not log.channels:
+        raise RecordingError(f"The file '{p}' is truncated before any channel; nothing can be read.")
+    if log.kind is None and STEPS_TOPIC not in log.channels:
+        raise RecordingError(f"The file '{p}' is not a bnrobotics run recording (no '{STEPS_TOPIC}' channel).")
+    steps_ch = log.channels.get(STEPS_TOPIC)
+    try:
+        n_nodes = int(log.info.get("n_nodes") or (steps_ch.metadata["n_nodes"] if steps_ch else 0))
+    except (KeyError, ValueError):
+        raise RecordingError(f"The file '{p}' does not say how many nodes its network has.") from None
+    dt = int(log.info.get("dt_ns", 100_000_000)) / 1e9
+    expected = step_dtype(n_nodes) if n_nodes > 0 else None
+    if steps_ch is None:
+        table = np.zeros(0, expected) if expected is not None else np.zeros(0, step_dtype(1))
+    else:
+        got = log.table_dtype(STEPS_TOPIC)
+        if got != expected:
+            raise RecordingError(
+                f"The '{STEPS_TOPIC}' channel of '{p}' has rows of {got}, not step_dtype({n_nodes}); "
+                "it is not a run recording of this format."
+            )
+        table = log.table(STEPS_TOPIC)
+        if len(table) > 1:
+            key = (table["trial"].astype(np.uint64) << np.uint64(32)) | table["step"].astype(np.uint64)
+            if (key[1:] < key[:-1]).any():
+                table = table[np.argsort(key, kind="stable")]
+    meta_msgs = log.json(META_TOPIC) if META_TOPIC in log.channels else []
+    net_msgs = log.json(NETWORK_TOPIC) if NETWORK_TOPIC in log.channels else []
+    trial_rows = log.json(TRIALS_TOPIC) if TRIALS_TOPIC in log.channels else []
+    return Run(
+        log,
+        meta=meta_msgs[0] if meta_msgs else {},
+        network=net_msgs[0] if net_msgs else {},
+        n_nodes=n_nodes,
+        dt=dt,
+        table=table,
+        trials=_trials_frame(trial_rows),
+    )
