@@ -18,6 +18,8 @@ The environment calls the same physics functions as the compiled kernel (:mod:`s
 
 from __future__ import annotations
 
+import numpy as np
+
 from logs.errors import ParameterError
 from sim.trials import TrialSpec, make_trials, noise_arrays
 from sim.task import TaskConfig
@@ -36,11 +38,15 @@ class EpuckEnv:
         self.task = task or TaskConfig()
         self.n_nodes = n_nodes
         self.spec: TrialSpec | None = None
+        self._rng: np.random.Generator | None = None
         self.t = 0
 
     # --------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """Start a trial: from ``options["spec"]`` if given, else a spec drawn from ``seed``.
+        """Start a trial: from ``options["spec"]`` if given, else a spec drawn from the environment's stream.
+
+        Like Gymnasium, ``seed`` re-seeds that stream; ``reset()`` without a seed continues it, so
+        successive trials differ.
 
         Returns
         -------
@@ -48,8 +54,11 @@ class EpuckEnv:
         info : dict  (holds the spec)
         """
         spec = (options or {}).get("spec")
+        if seed is not None or self._rng is None:
+            self._rng = np.random.default_rng(seed)
         if spec is None:
-            spec = make_trials(1, self.task, self.n_nodes, 0 if seed is None else seed)[0]
+            spec_seed = seed if seed is not None else int(self._rng.integers(2**63 - 1))
+            spec = make_trials(1, self.task, self.n_nodes, spec_seed)[0]
         spec.check(len(spec.state0), self.task.steps)
         self.spec = spec
         self.x, self.y, self.theta = spec.x, spec.y, spec.heading

@@ -97,7 +97,9 @@ class BooleanNetwork:
             if len(set(r)) != len(r):
                 raise NetworkFormatError(f"The regulators of node {i} must be distinct; got {list(r)}.")
             t = np.asarray(t)
-            if t.ndim != 1 or t.size != 1 << len(r):
+            if t.ndim != 1:
+                raise NetworkFormatError(f"The truth table of node {i} must be a flat list of 0/1; got shape {t.shape}.")
+            if t.size != 1 << len(r):
                 raise NetworkFormatError(
                     f"The truth table of node {i} must have 2**k = {1 << len(r)} entries "
                     f"(k = {len(r)} regulators); got {t.size}."
@@ -116,9 +118,15 @@ class BooleanNetwork:
         if len(set(names)) != n:
             raise NetworkFormatError("The 'names' parameter must not repeat a name.")
         for role, idx in (("inputs", inputs), ("outputs", outputs)):
+            if isinstance(idx, (str, bytes)):
+                raise NetworkFormatError(f"The '{role}' parameter must be a sequence of node indices; got {idx!r}.")
             for j in idx:
+                if isinstance(j, bool) or not isinstance(j, (int, np.integer)):
+                    raise NetworkFormatError(f"The '{role}' node indices must be ints; got {j!r}.")
                 if not 0 <= int(j) < n:
                     raise NetworkFormatError(f"The '{role}' node index must be in [0, {n - 1}]; got {j}.")
+        if metadata is not None and not isinstance(metadata, Mapping):
+            raise NetworkFormatError(f"The 'metadata' parameter must be a mapping; got {type(metadata).__name__}.")
         self._regulators = tuple(regs)
         self._tables = tuple(tabs)
         self._names = names

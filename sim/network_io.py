@@ -169,6 +169,9 @@ def _minimal_dnf(table: np.ndarray, names: Sequence[str]) -> str:
 def to_bnet(net: BooleanNetwork) -> str:
     """The network as ``.bnet`` text (with the exact-round-trip comment lines)."""
     names = net.names
+    for name in names:
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_.]*", name) or name.lower() in ("true", "false"):
+            raise NetworkFormatError(f"Node name {name!r} cannot be written to .bnet (expected an identifier other than true/false).")
     lines = ["# bnrobotics network (.bnet); nodes in line order are " + ", ".join(names[:3]) + (", ..." if net.n > 3 else "")]
     for i in range(net.n):
         lines.append(f"# bnrobotics: regulators {names[i]} = " + " ".join(names[j] for j in net.regulators[i]))

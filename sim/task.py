@@ -58,6 +58,13 @@ class TaskConfig:
         check_range("alpha", self.alpha, 0.0, 1.0)
         if self.n_claps > 1 and self.steps < 2 * self.n_claps + 1:
             raise ParameterError(f"The 'steps' parameter must be at least {2 * self.n_claps + 1} for {self.n_claps} claps; got {self.steps}.")
+        windows = self.clap_windows
+        for (a0, a1), (b0, b1) in zip(windows, windows[1:]):
+            if a1 >= b0:
+                raise ParameterError(
+                    f"The clap windows of {self.n_claps} claps in T = {self.steps} steps overlap ({a0}..{a1} and {b0}..{b1}); "
+                    "use a narrower 'clap_range', fewer claps or a longer trial."
+                )
 
     @property
     def clap_windows(self) -> list[tuple[int, int]]:

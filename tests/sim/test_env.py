@@ -1,0 +1,142 @@
+"""sim.env: the Gymnasium-style single-trial environment."""
+
+import math
+
+import numpy as np
+import pytest
+
+from logs.errors import ParameterError
+from sim.env import EpuckEnv
+from sim.task import TaskConfig
+from sim.trials import TrialSpec, make_trials, noise_arrays
+from sim.world import WorldConfig, distance2, light_sector, move, sense_sector, turn
+
+W = WorldConfig()
+TASK = TaskConfig(steps=30, clap_range=(10, 15))
+
+
+def test_reset_with_a_seed_draws_the_spec_of_make_trials():
+    env = EpuckEnv(task=TASK, n_nodes=20)
+    obs, info = env.reset(seed=4)
+    spec = make_trials(1, TASK, 20, 4)[0]
+    assert info["spec"] == spec
+    x, y, th = spec.x, spec.y, spec.heading
+    if spec.perturb_step == 1:
+        th = turn(th, spec.perturb_angle)
+    assert env.pose == (x, y, th)
+    assert obs == {"sector": light_sector(x, y, th, W.light_x, W.light_y), "sound": 0, "step": 1}
+    # determinism: same seed, same start; another seed, another start
+    assert EpuckEnv(task=TASK).reset(seed=4)[1]["spec"] == spec
+    assert EpuckEnv(task=TASK).reset(seed=5)[1]["spec"] != spec
+
+
+def test_reset_with_a_spec_and_a_full_episode_by_hand():
+    spec = TrialSpec(x=0.5, y=0.5, heading=0.0, state0=(0,) * 7, claps=(4,), perturb_step=3, perturb_angle=math.pi / 2)
+    task = TaskConfig(steps=6, clap_range=(1, 6))
+    env = EpuckEnv(task=task, n_nodes=7)
+    obs, info = env.reset(options={"spec": spec})
+    assert info["spec"] is spec and env.pose == (0.5, 0.5, 0.0)
+    assert obs == {"sector": 8, "sound": 0, "step": 1}  # light at (1, 1): 45 degrees to the left
+    actions = [(1, 1), (0, 0), (1, 1), (1, 1), (0, 1), (1, 1)]
+    x, y, th = 0.5, 0.5, 0.0
+    for t, (left, right) in enumerate(actions, start=1):
+        before = distance2(x, y, 1.0, 1.0)
+        x, y, th = move(x, y, th, W.speed * left, W.speed * right, W.dt, W.wheel_base, W.lo, W.hi)
+        after = distance2(x, y, 1.0, 1.0)
+        want_score = int(after < before) if t <= 4 else int(after > before)
+        if t + 1 == 3:
+            th = turn(th, math.pi / 2)  # the perturbation turns the heading at the start of step 3
+        obs, score, terminated, truncated, info = env.step((left, right))
+        assert score == want_score
+        assert info["pose"] == (x, y, th) == env.pose
+        assert truncated is False
+        assert terminated == (t == 6)
+        if t < 6:
+            assert obs == {"sector": light_sector(x, y, th, 1.0, 1.0), "sound": int(t + 1 == 4), "step": t + 1}
+        else:
+            assert obs is None
+    # standing still never scores, and moving straight towards the light scores before the clap
+    env.reset(options={"spec": spec})
+    assert env.step((0, 0))[1] == 0
+    assert env.step((1, 1))[1] == 1
+
+
+def test_scores_of_a_straight_run_towards_the_light():
+    spec = TrialSpec(x=0.2, y=0.2, heading=math.pi / 4, state0=(0,) * 7, claps=(5,))
+    env = EpuckEnv(task=TaskConfig(steps=10, clap_range=(1, 10)), n_nodes=7)
+    obs, _ = env.reset(options={"spec": spec})
+    scores, sectors = [], [obs["sector"]]
+    for _ in range(10):
+        obs, s, done, _, _ = env.step((1, 1))
+        scores.append(s)
+        if not done:
+            sectors.append(obs["sector"])
+    assert scores == [1] * 5 + [0] * 5  # towards: right before the clap, wrong after it
+    assert sectors == [1] * 10
+
+
+def test_sensor_noise_is_applied_from_the_trials_stream():
+    world = WorldConfig(sensor_noise=0.5)
+    task = TaskConfig(steps=40, n_claps=0, perturb=False)
+    spec = make_trials(1, task, 7, 11)[0]
+    env = EpuckEnv(world=world, task=task, n_nodes=7)
+    obs, _ = env.reset(options={"spec": spec})
+    off, _ = noise_arrays(spec.noise_seed, 40, world)
+    for t in range(40):
+        x, y, th = env.pose
+        assert obs["sector"] == sense_sector(light_sector(x, y, th, 1.0, 1.0), int(off[t]))
+        obs, _, done, _, _ = env.step((0, 0))
+        if done:
+            break
+    assert (off != 0).any()
+
+
+def test_step_before_reset_and_after_the_end_raise():
+    env = EpuckEnv(task=TaskConfig(steps=2, clap_range=(1, 2)))
+    with pytest.raises(ParameterError, match=r"The environment must be reset\(\) before step\(\)\."):
+        env.step((1, 1))
+    env.reset(seed=0)
+    env.step((1, 1))
+    _, _, terminated, _, _ = env.step((1, 1))
+    assert terminated
+    with pytest.raises(ParameterError, match=r"The trial is over \(T = 2 steps\); call reset\(\)\."):
+        env.step((1, 1))
+    env.reset(seed=0)  # a reset starts a new trial
+    assert env.step((0, 0))[2] is False
+
+
+def test_reset_rejects_a_spec_that_does_not_fit_the_task():
+    env = EpuckEnv(task=TaskConfig(steps=20, clap_range=(5, 10)))
+    bad = TrialSpec(x=0.1, y=0.1, heading=0.0, state0=(0,) * 20, claps=(25,))
+    with pytest.raises(ParameterError, match=r"The 'clap' step must be in 1\.\.T = 20; got 25\."):
+        env.reset(options={"spec": bad})
+    bad = TrialSpec(x=0.1, y=0.1, heading=0.0, state0=(0,) * 20, perturb_step=21)
+    with pytest.raises(ParameterError, match=r"The 'perturb_step' must be in 0\.\.T = 20"):
+        env.reset(options={"spec": bad})
+
+
+def test_env_replays_identically():
+    env = EpuckEnv(world=WorldConfig(sensor_noise=0.2, actuator_noise=0.1), task=TASK)
+    g = np.random.default_rng(0)
+    actions = g.integers(0, 2, (30, 2))
+
+    def run():
+        obs, _ = env.reset(seed=9)
+        out = [obs]
+        for a in actions:
+            obs, s, done, _, info = env.step(a)
+            out.append((obs, s, info["pose"]))
+        return out
+
+    assert run() == run()
+
+
+def test_reset_without_a_seed_continues_the_stream():
+    env = EpuckEnv(task=TASK)
+    env.reset(seed=3)
+    first = env.reset()[1]["spec"]
+    second = env.reset()[1]["spec"]
+    assert first != second
+    env2 = EpuckEnv(task=TASK)
+    env2.reset(seed=3)
+    assert env2.reset()[1]["spec"] == first
