@@ -41,7 +41,9 @@ class Phase:
 
 def paper_schedule(iterations: tuple[int, int] = (5000, 20000), steps: tuple[int, int] = (500, 1000), *, alpha: float = 0.5, n_claps: int = 1, perturb: bool = True, start_state: str = "zeros") -> tuple[Phase, ...]:
     """The paper's two phases: phototaxis only (no clap), then the full task with the clap."""
-    base = TaskConfig(steps=steps[1], n_claps=n_claps, alpha=alpha, perturb=perturb, start_state=start_state)
+    # the paper's clap window {500..650} of T = 1000, scaled to the phase's T
+    clap_range = (max(1, round(0.5 * steps[1])), max(1, round(0.65 * steps[1])))
+    base = TaskConfig(steps=steps[1], n_claps=n_claps, clap_range=clap_range, alpha=alpha, perturb=perturb, start_state=start_state)
     first = base.replace(steps=steps[0], n_claps=0)
     return (Phase(iterations=iterations[0], task=first), Phase(iterations=iterations[1], task=base))
 
@@ -71,9 +73,15 @@ class DesignConfig:
     shortcuts: bool = True
     """Use the exact shortcuts (skip flips of unread entries, early rejection); results are identical."""
     method: str = "descent"
-    """Search method: 'descent' (paper), 'restarts', 'annealing' or 'ils' (see design.variants)."""
+    """Search method: 'descent' (paper), 'restarts', 'annealing' or 'ils' (see design.descent)."""
     move: str = "flip"
-    """Move set: 'flip' (paper: one truth-table entry) or 'flip+rewire' (also rewire one regulator)."""
+    """Move set: 'flip' (paper: one truth-table entry) or 'flip+rewire' (half of the moves rewire one regulator)."""
+    temperature: float = 0.01
+    """Annealing: initial temperature, decreased linearly to 0 (a worse candidate is accepted with probability exp(-dE/temp))."""
+    patience: int = 2000
+    """Restarts / ILS: iterations without a strict improvement before a restart or a kick."""
+    kick: int = 3
+    """ILS: random flips applied to the best network at each kick."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.n_nodes, int) or self.n_nodes < 1:
@@ -90,6 +98,11 @@ class DesignConfig:
             raise ParameterError(f"The 'method' parameter must be one of descent, restarts, annealing, ils; got {self.method!r}.")
         if self.move not in ("flip", "flip+rewire"):
             raise ParameterError(f"The 'move' parameter must be 'flip' or 'flip+rewire'; got {self.move!r}.")
+        check_range("temperature", self.temperature, 0.0)
+        if not isinstance(self.patience, int) or self.patience < 1:
+            raise ParameterError(f"The 'patience' parameter must be a positive int; got {self.patience!r}.")
+        if not isinstance(self.kick, int) or self.kick < 1:
+            raise ParameterError(f"The 'kick' parameter must be a positive int; got {self.kick!r}.")
         nodes = self.coupling.input_nodes + self.coupling.output_nodes
         if max(nodes) >= self.n_nodes:
             raise ParameterError(

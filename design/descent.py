@@ -1,9 +1,17 @@
-"""The paper's stochastic descent over truth-table flips.
+"""The paper's stochastic descent over truth-table flips, and its variants.
 
 At each iteration a free (non-input) node is drawn uniformly, then a row of its truth table
 uniformly; the entry is flipped and the new network is kept when its mean training error is not
 worse (``<=``) than the current one.  The topology never changes.  The schedule's phases run in
 order and the current network is re-evaluated when the phase (and so the training task) changes.
+
+Variants (``config.method``), on the same move set and evaluation budget: ``restarts`` (fresh random
+tables after ``patience`` iterations without improvement), ``annealing`` (a candidate is accepted
+when its error is below the current one plus ``-temp * ln(u)``, the temperature falling linearly to
+0 — the drawn threshold keeps early rejection exact), ``ils`` (iterated local search: after
+``patience`` stale iterations, restart from the best network with ``kick`` random flips).  With
+``config.move == "flip+rewire"`` half of the moves rewire one regulator instead.  The variants
+return the best network seen in the last phase; the descent returns its current one (which is the best).
 
 The loop knows nothing of files or terminals: it reports to *callbacks* (:class:`Callback`), e.g. a
 progress bar or the MCAP search recorder of :mod:`design.search_log`.
@@ -104,6 +112,21 @@ def initial_network(config: DesignConfig, seed: int) -> BooleanNetwork:
     return net
 
 
+def _restart(ev: FlipEvaluator, moves: np.random.Generator, method: str, kick: int, best_tables: np.ndarray, best_regs: np.ndarray) -> None:
+    """Restarts: fresh random truth tables (same topology). ILS: the best network with ``kick`` random flips."""
+    kn = ev.kn
+    if method == "restarts":
+        kn.tables[...] = 0
+        for i in kn.free:
+            kn.tables[i, : 1 << kn.k[i]] = moves.integers(0, 2, size=1 << kn.k[i])
+    else:
+        kn.tables[...], kn.regs[...] = best_tables, best_regs
+        for _ in range(kick):
+            i = int(kn.free[moves.integers(kn.free.size)])
+            kn.tables[i, int(moves.integers(1 << kn.k[i]))] ^= 1
+    ev.set_batch(ev.batch)
+
+
 def run_descent(
     config: DesignConfig,
     seed: int,
@@ -138,33 +161,65 @@ def run_descent(
     ev = FlipEvaluator(kernel_network(net0, c), c, config.world, shortcuts=config.shortcuts)
     free = ev.kn.free
     sizes = 1 << ev.kn.k
+    n = net0.n
     history = np.zeros(config.total_iterations, dtype=ITERATION_DTYPE)
     for cb in callbacks:
         cb.on_start(config, net0, seed)
     starts = []
     it = 0
+    total = config.total_iterations
+    method = config.method
+    best_tables, best_regs, best_error, stale = ev.kn.tables.copy(), ev.kn.regs.copy(), np.inf, 0
     for pi, phase in enumerate(config.schedule):
-        batch = batch_of(sets[pi].train, phase.task.steps, config.world, phase.task.alpha, net0.n)
+        batch = batch_of(sets[pi].train, phase.task.steps, config.world, phase.task.alpha, n)
         starts.append(ev.set_batch(batch))
+        best_tables, best_regs, best_error, stale = ev.kn.tables.copy(), ev.kn.regs.copy(), ev.error, 0
         for cb in callbacks:
             cb.on_phase(pi, ev.error)
         for _ in range(phase.iterations):
+            if method in ("restarts", "ils") and stale >= config.patience:
+                _restart(ev, moves, method, config.kick, best_tables, best_regs)
+                stale = 0
+            threshold = ev.error
+            if method == "annealing":
+                temp = config.temperature * (1.0 - it / total)
+                threshold = ev.error - temp * np.log(1.0 - moves.random())
+            rewire = config.move == "flip+rewire" and moves.random() < 0.5
             node = int(free[moves.integers(free.size)])
-            row = int(moves.integers(sizes[node]))
-            status, cand = ev.propose_flip(node, row, ev.error)
-            accepted = status != REJECTED_EARLY and cand <= ev.error
+            if rewire and sizes[node] > 1:
+                slot = int(moves.integers(ev.kn.k[node]))
+                others = np.setdiff1d(np.arange(n), np.append(ev.kn.regs[node, : ev.kn.k[node]], node))
+                reg = int(others[moves.integers(others.size)]) if others.size else int(ev.kn.regs[node, slot])
+                status, cand = ev.propose_rewire(node, slot, reg, threshold)
+                kind, row = 1, -1 - slot
+            else:
+                row = int(moves.integers(sizes[node]))
+                status, cand = ev.propose_flip(node, row, threshold)
+                kind, reg = 0, -1
+            accepted = status != REJECTED_EARLY and cand <= threshold
             if accepted:
                 ev.accept()
             else:
                 ev.reject()
+            if ev.error < best_error:
+                best_tables[...], best_regs[...], best_error, stale = ev.kn.tables, ev.kn.regs, ev.error, 0
+            else:
+                stale += 1
             rec = history[it]
-            rec["iteration"], rec["phase"], rec["kind"], rec["node"], rec["row"], rec["regulator"] = it, pi, 0, node, row, -1
+            rec["iteration"], rec["phase"], rec["kind"], rec["node"], rec["row"], rec["regulator"] = it, pi, kind, node, row, reg
             rec["status"], rec["accepted"], rec["candidate_error"], rec["current_error"] = status, accepted, cand, ev.error
             for cb in callbacks:
                 cb.on_iteration(rec)
             it += 1
-    final = net0.with_tables([ev.kn.tables[i, : 1 << len(r)] for i, r in enumerate(net0.regulators)])
-    final.metadata.update({"seed": int(seed), "origin": "stochastic descent", "train_error": ev.error})
+    if method != "descent" and best_error < ev.error:
+        ev.kn.tables[...], ev.kn.regs[...] = best_tables, best_regs
+        ev.set_batch(ev.batch)
+    final = BooleanNetwork(
+        [ev.kn.regs[i, : len(r)] for i, r in enumerate(net0.regulators)],
+        [ev.kn.tables[i, : 1 << len(r)] for i, r in enumerate(net0.regulators)],
+        names=net0.names, inputs=net0.inputs, outputs=net0.outputs, metadata=dict(net0.metadata),
+    )
+    final.metadata.update({"seed": int(seed), "origin": f"bnrobotics {method} ({config.move})", "train_error": ev.error})
     result = DescentResult(
         network=final,
         initial_network=net0,

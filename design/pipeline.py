@@ -1,0 +1,114 @@
+"""One complete design run on disk: search, final network files, recorded training and test runs.
+
+``DIR/`` receives ``design.mcap`` (the search log), ``network.json`` and ``network.bnet`` (the final
+network), ``initial_network.json``, ``train.mcap`` and ``test.mcap`` (the final network's training and
+test trials, recorded in the run format), ``sets.json`` (the trial specs) and ``result.json`` (seed,
+per-trial training and test errors, medians, timing, the share of simulation the shortcuts saved).
+``result.json`` is written last: its presence marks the run complete (campaigns resume on it).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from design.config import DesignConfig
+from design.descent import Callback, run_descent
+from design.objective import TrialSets, make_sets, trial_errors
+from design.search_log import SearchRecorder
+from logs.atomic import atomic_write_text
+from logs.jsonable import json_dumps
+from logs.logfile import package_version
+from sim.network_io import save_network
+from sim.recording import record_run
+
+__all__ = ["design_sets", "design_run", "RESULT_FILE", "load_result"]
+
+RESULT_FILE = "result.json"
+
+
+def design_sets(config: DesignConfig) -> list[TrialSets]:
+    """The trial sets of every phase (the last one with the test set), drawn from ``config.set_seed``."""
+    last = len(config.schedule) - 1
+    return [
+        make_sets(p.task, config.n_nodes, config.set_seed, config.n_train, config.n_test if i == last else 0)
+        for i, p in enumerate(config.schedule)
+    ]
+
+
+def design_run(
+    config: DesignConfig,
+    seed: int,
+    out: str | os.PathLike,
+    *,
+    callbacks: Sequence[Callback] = (),
+    record: bool = True,
+    overwrite: bool = False,
+    run_id: int | None = None,
+) -> dict:
+    """Design one network and write everything to ``out``; returns the content of ``result.json``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    sets = design_sets(config)
+    recorder = SearchRecorder(out / "design.mcap", overwrite=True)
+    t0 = time.perf_counter()
+    try:
+        res = run_descent(config, seed, sets=sets, callbacks=[recorder, *callbacks])
+    except BaseException:
+        recorder.abort()
+        raise
+    elapsed = time.perf_counter() - t0
+    final_sets = sets[-1]
+    task = config.test_task
+    test_err = (
+        trial_errors(res.network, final_sets.test, task=task, coupling=config.coupling, world=config.world)
+        if final_sets.test
+        else np.zeros(0)
+    )
+    save_network(res.network, out / "network.json")
+    save_network(res.network, out / "network.bnet")
+    save_network(res.initial_network, out / "initial_network.json")
+    atomic_write_text(out / "sets.json", json.dumps([s.to_dict() for s in sets]))
+    if record:
+        meta = {"design_seed": int(seed), "run": run_id, "set": "train"}
+        record_run(res.network, final_sets.train, out / "train.mcap", coupling=config.coupling, world=config.world,
+                   task=task, seed=config.set_seed, extra_meta=meta, overwrite=True)
+        if final_sets.test:
+            record_run(res.network, final_sets.test, out / "test.mcap", coupling=config.coupling, world=config.world,
+                       task=task, seed=config.set_seed, extra_meta={**meta, "set": "test"}, overwrite=True)
+    result = {
+        "run": run_id,
+        "seed": int(seed),
+        "package_version": package_version(),
+        "train_error": float(res.error),
+        "train_errors": [float(e) for e in res.train_errors],
+        "test_errors": [float(e) for e in test_err],
+        "train_median": float(np.median(res.train_errors)),
+        "test_median": float(np.median(test_err)) if test_err.size else None,
+        "phase_start_errors": [float(e) for e in res.phase_start_errors],
+        "iterations": int(res.history.size),
+        "accepted": int(res.history["accepted"].sum()),
+        "seconds": elapsed,
+        "steps_simulated": int(res.steps_simulated),
+        "steps_full": int(res.steps_full),
+        "saved_fraction": float(res.saved_fraction),
+        "config": config.to_dict(),
+    }
+    atomic_write_text(out / RESULT_FILE, json_dumps(result, indent=1))
+    return result
+
+
+def load_result(run_dir: str | os.PathLike) -> dict | None:
+    """The ``result.json`` of a run directory, or None if the run is not complete."""
+    p = Path(run_dir) / RESULT_FILE
+    if not p.is_file():
+        return None
+    try:
+        return json.loads(p.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None

@@ -1,0 +1,233 @@
+"""Tests of the design layer: objective, descent (exact shortcuts), variants, campaign, CLI."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from design.campaign import SchedulerError, run_campaign
+from design.config import DesignConfig, Phase, load_config, paper_schedule
+from design.descent import Callback, initial_network, run_descent
+from design.objective import make_sets, mean_error, trial_errors
+from design.search_log import read_search
+from design.pipeline import design_run
+from logs.errors import BNRoboticsError, ParameterError
+from sim import Coupling, TaskConfig, simulate
+from sim.scoring import trial_error
+
+
+def small(**kw):
+    """A small but real schedule: 2 phases, short trials, few training specs."""
+    base = dict(schedule=paper_schedule((60, 120), (60, 120)), n_train=6, n_test=5)
+    base.update(kw)
+    return DesignConfig(**base)
+
+
+# ----------------------------------------------------------------------------- objective
+def test_error_on_hand_made_scores():
+    assert trial_error([1, 1, 1, 0, 0, 0], claps=[3]) == pytest.approx(0.5)
+    assert trial_error([1, 0, 1, 1, 1, 1], claps=[3]) == pytest.approx(0.5 * (1 - 2 / 3))
+    assert trial_error([1, 0, 1, 1], claps=[], alpha=0.9) == pytest.approx(0.25)
+    assert trial_error([0, 0, 1, 1], claps=[2], alpha=0.25) == pytest.approx(0.25)
+
+
+def test_sets_are_disjoint_and_shared_poses_across_phases():
+    a = make_sets(TaskConfig(steps=500, n_claps=0), 20, 7, 30, 100)
+    b = make_sets(TaskConfig(), 20, 7, 30, 100)
+    assert [s.x for s in a.train] == [s.x for s in b.train]
+    assert not {s.x for s in b.train} & {s.x for s in b.test}
+    assert len(b.test) == 100 and all(len(s.claps) == 1 for s in b.train)
+    assert all(not s.claps for s in a.train)
+
+
+def test_mean_error_equals_kernel_trace_errors():
+    cfg = small()
+    net = initial_network(cfg, 3)
+    sets = make_sets(cfg.test_task, 20, cfg.set_seed, 6, 0)
+    tr = simulate(net, sets.train, task=cfg.test_task)
+    assert mean_error(net, sets.train, task=cfg.test_task) == pytest.approx(tr.errors.mean(), abs=0)
+
+
+# ----------------------------------------------------------------------------- descent
+@pytest.mark.parametrize("seed", [1, 2, 5])
+def test_shortcuts_do_not_change_the_search(seed):
+    cfg = small()
+    a = run_descent(cfg, seed)
+    b = run_descent(cfg.replace(shortcuts=False), seed)
+    assert np.array_equal(a.history["current_error"], b.history["current_error"])
+    assert np.array_equal(a.history["accepted"], b.history["accepted"])
+    assert np.array_equal(a.history["node"], b.history["node"]) and np.array_equal(a.history["row"], b.history["row"])
+    done = a.history["status"] == 0
+    assert np.array_equal(a.history["candidate_error"][done], b.history["candidate_error"][done])
+    assert a.network == b.network and a.error == b.error
+    assert a.steps_simulated < b.steps_simulated  # the shortcuts did save work
+    assert set(np.unique(a.history["status"])) <= {0, 1, 2} and set(np.unique(b.history["status"])) == {0}
+
+
+def test_descent_is_deterministic_and_lowers_the_error():
+    cfg = small()
+    a, b, c = run_descent(cfg, 4), run_descent(cfg, 4), run_descent(cfg, 9)
+    assert a.network == b.network and a.history.tobytes() == b.history.tobytes()  # NaN-safe equality
+    assert a.history.tobytes() != c.history.tobytes()
+    h = a.history
+    # never worse within a phase, and lower at the end of each phase than at its start
+    for ph, start in enumerate(a.phase_start_errors):
+        cur = h["current_error"][h["phase"] == ph]
+        assert np.all(np.diff(cur) <= 0)
+        assert cur[-1] <= start
+    assert h["current_error"][h["phase"] == 0][-1] < a.phase_start_errors[0]
+
+
+def test_final_error_matches_a_fresh_evaluation():
+    cfg = small()
+    r = run_descent(cfg, 2)
+    sets = make_sets(cfg.test_task, 20, cfg.set_seed, cfg.n_train, 0)
+    assert np.mean(trial_errors(r.network, sets.train, task=cfg.test_task)) == r.error
+    assert r.network.regulators == r.initial_network.regulators  # topology fixed
+
+
+@pytest.mark.parametrize("method,move", [("restarts", "flip"), ("annealing", "flip"), ("ils", "flip"), ("descent", "flip+rewire")])
+def test_variants_reproducible_and_not_worse_than_start(method, move):
+    cfg = small(method=method, move=move, patience=30)
+    a, b = run_descent(cfg, 3), run_descent(cfg, 3)
+    assert a.network == b.network and a.error == b.error
+    assert a.error <= a.phase_start_errors[-1]
+    if move == "flip+rewire":
+        assert (a.history["kind"] == 1).any()
+        nodup = all(len(set(r)) == len(r) and i not in r for i, r in enumerate(a.network.regulators))
+        assert nodup
+    if method == "annealing":
+        c = run_descent(cfg.replace(shortcuts=False), 3)
+        assert np.array_equal(a.history["current_error"], c.history["current_error"])
+
+
+def test_multi_clap_variant_alternates():
+    task = TaskConfig(steps=300, n_claps=3, clap_range=(0 + 1, 41))
+    assert len(task.clap_windows) == 3
+    cfg = DesignConfig(schedule=(Phase(iterations=30, task=task),), n_train=4, n_test=0)
+    r = run_descent(cfg, 1)
+    assert np.isfinite(r.error)
+
+
+class Recorder(Callback):
+    def __init__(self):
+        self.events = []
+
+    def on_phase(self, index, error):
+        self.events.append(("phase", index))
+
+    def on_iteration(self, record):
+        self.events.append(("it", int(record["iteration"])))
+
+
+def test_callbacks_and_search_log(tmp_path):
+    cfg = small()
+    cb = Recorder()
+    res = design_run(cfg, 6, tmp_path / "d", callbacks=[cb])
+    assert cb.events[0] == ("phase", 0) and ("phase", 1) in cb.events
+    assert [e[1] for e in cb.events if e[0] == "it"] == list(range(cfg.total_iterations))
+    log = read_search(tmp_path / "d" / "design.mcap")
+    assert log["iterations"].size == cfg.total_iterations
+    assert np.array_equal(log["iterations"]["current_error"][-1:], [res["train_error"]])
+    assert log["meta"]["seed"] == 6 and log["network"]["format"] == "bnrobotics.network"
+    for name in ("network.json", "network.bnet", "train.mcap", "test.mcap", "result.json", "sets.json"):
+        assert (tmp_path / "d" / name).is_file()
+    from logs.run import read_run
+
+    run = read_run(tmp_path / "d" / "test.mcap")
+    assert len(run.trials) == 5
+    assert np.allclose(np.sort(run.trials["error"].to_numpy()), np.sort(res["test_errors"]))
+
+
+# ----------------------------------------------------------------------------- bad input
+def test_bad_design_inputs():
+    with pytest.raises(ParameterError, match="'iterations'.*positive"):
+        Phase(iterations=0, task=TaskConfig())
+    with pytest.raises(ParameterError, match="'steps'"):
+        TaskConfig(steps=0)
+    with pytest.raises(ParameterError, match=r"'alpha' parameter must be in \[0.0, 1.0\]; got 1.5"):
+        paper_schedule(alpha=1.5)
+    with pytest.raises(ParameterError, match="'n_train'.*at least 1; got 0"):
+        DesignConfig(n_train=0)
+    with pytest.raises(ParameterError, match="coupling uses nodes up to index 6 but 'n_nodes' is 5"):
+        DesignConfig(n_nodes=5)
+    with pytest.raises(ParameterError, match="Unknown design configuration keys"):
+        DesignConfig.from_dict({"bogus": 1})
+    with pytest.raises(ParameterError, match="coupling names nodes"):
+        run_descent(small(), 1, network=initial_network(small(), 1).__class__([[1], [0], [0]], [[0, 1], [1, 0], [0, 1]]))
+
+
+def test_config_file_round_trip(tmp_path):
+    cfg = small(method="annealing", temperature=0.02)
+    p = tmp_path / "c.json"
+    import json
+
+    p.write_text(json.dumps(cfg.to_dict()))
+    assert load_config(p) == cfg
+    t = tmp_path / "c.toml"
+    t.write_text('n_train = 4\nmethod = "ils"\n')
+    assert load_config(t).n_train == 4 and load_config(t).method == "ils"
+    t.write_text("n_train = [")
+    with pytest.raises(ParameterError, match="not valid TOML"):
+        load_config(t)
+
+
+# ----------------------------------------------------------------------------- campaign
+def tiny():
+    return DesignConfig(schedule=paper_schedule((20, 30), (40, 60)), n_train=3, n_test=4)
+
+
+def test_campaign_resume_and_tables(tmp_path):
+    cfg = tiny()
+    seen = []
+    r1 = run_campaign(cfg, tmp_path, runs=3, seed=5, workers=0, record=False, progress=lambda i, r: seen.append(i))
+    assert seen == [0, 1, 2]
+    assert len(r1.runs) == 3 and len(r1.trials) == 3 * (3 + 4)
+    (tmp_path / "runs" / "run_001" / "result.json").unlink()  # as if killed during run 1
+    seen.clear()
+    r2 = run_campaign(cfg, tmp_path, runs=3, seed=5, workers=0, record=False, progress=lambda i, r: seen.append(i))
+    assert seen == [1]
+    pd.testing.assert_frame_equal(r1.trials, r2.trials)
+    assert pd.read_csv(tmp_path / "runs.csv")["run"].tolist() == [0, 1, 2]
+    assert (tmp_path / "figure4_training.png").stat().st_size > 1000 and (tmp_path / "figure4_testing.png").is_file()
+    assert "successful" in r2.summary and "[paper: 4/30]" in r2.summary
+    with pytest.raises(ParameterError, match="different seed"):
+        run_campaign(cfg, tmp_path, runs=3, seed=6, workers=0, record=False)
+
+
+@pytest.mark.slow
+def test_campaign_same_table_with_1_and_2_workers(tmp_path):
+    cfg = tiny()
+    a = run_campaign(cfg, tmp_path / "a", runs=3, seed=2, workers=1, record=False)
+    b = run_campaign(cfg, tmp_path / "b", runs=3, seed=2, workers=2, record=False)
+    c = run_campaign(cfg, tmp_path / "c", runs=3, seed=2, workers=0, record=False)
+    pd.testing.assert_frame_equal(a.trials, b.trials)
+    pd.testing.assert_frame_equal(a.trials, c.trials)
+
+
+def test_unreachable_scheduler_fails_fast(tmp_path):
+    t = time.perf_counter()
+    with pytest.raises(SchedulerError, match="cannot be reached") as exc:
+        run_campaign(tiny(), tmp_path, runs=1, scheduler="tcp://127.0.0.1:9", record=False)
+    assert isinstance(exc.value, BNRoboticsError)
+    assert time.perf_counter() - t < 30
+
+
+# ----------------------------------------------------------------------------- CLI
+def test_cli_design_and_errors(tmp_path, capsys):
+    from bnanalysis.cli import main
+
+    assert main(["design", "--iterations", "20", "30", "--phase-steps", "40", "60", "--train", "3", "--test", "2",
+                 "--seed", "3", "--out", str(tmp_path / "d")]) == 0
+    out = capsys.readouterr().out
+    assert "training error" in out and (tmp_path / "d" / "result.json").is_file()
+    assert main(["design", "--iterations", "0", "10", "--out", str(tmp_path / "e")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "'iterations'" in err[0]
+    assert main(["design", "--alpha", "2", "--out", str(tmp_path / "e")]) == 2
+    assert "'alpha'" in capsys.readouterr().err
+    assert main(["campaign", "--runs", "1", "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "c")]) == 2
+    assert "cannot be reached" in capsys.readouterr().err
