@@ -1,0 +1,81 @@
+"""Analysis of Boolean-network robots: attractor landscapes, transitions, measures, reconstruction.
+
+The modules, one concept each:
+
+* :mod:`bnanalysis.state_space` -- integer encoding of states and words, :class:`StateSpace`;
+* :mod:`bnanalysis.dynamics` -- the compiled synchronous update restricted to the free nodes;
+* :mod:`bnanalysis.attractors` -- exhaustive synchronous attractors and exact basins
+  (:func:`synchronous_landscape`);
+* :mod:`bnanalysis.sampling` -- estimated basins from random initial states, confidence intervals;
+* :mod:`bnanalysis.asynchronous` -- general-asynchronous attractors, strong and weak basins;
+* :mod:`bnanalysis.landscape` -- the :class:`Landscape` result and its JSON/CSV files;
+* :mod:`bnanalysis.behaviour` -- names of wheel behaviours;
+* :mod:`bnanalysis.transitions` -- input-driven attractor transition graph, clap transitions;
+* :mod:`bnanalysis.measures` -- sensitivity, Derrida curve, robustness, basin entropy;
+* :mod:`bnanalysis.reconstruction` -- a recorded run mapped onto the landscape;
+* :mod:`bnanalysis.bench` -- timings against the targets.
+"""
+
+from bnanalysis.asynchronous import asynchronous_landscape
+from bnanalysis.attractors import synchronous_landscape
+from bnanalysis.behaviour import behaviour_name, move_name
+from bnanalysis.errors import LandscapeTooLargeError
+from bnanalysis.landscape import (
+    Attractor,
+    Landscape,
+    WordLandscape,
+    read_attractors_csv,
+    read_landscape_json,
+    write_attractors_csv,
+    write_landscape_json,
+)
+from bnanalysis.measures import attractor_robustness, average_sensitivity, basin_entropy, derrida_curve, measures_table, sensitivities
+from bnanalysis.reconstruction import Reconstruction, reconstruct
+from bnanalysis.sampling import SamplingOptions, clopper_pearson_interval, wilson_interval
+from bnanalysis.state_space import StateSpace, parse_state, state_string, word_string
+from bnanalysis.transitions import (
+    clap_transitions,
+    read_transition_graphml,
+    read_transition_json,
+    transition_graph,
+    transition_table,
+    write_transition_graphml,
+    write_transition_json,
+)
+
+__all__ = [
+    "Attractor",
+    "Landscape",
+    "LandscapeTooLargeError",
+    "Reconstruction",
+    "SamplingOptions",
+    "StateSpace",
+    "WordLandscape",
+    "asynchronous_landscape",
+    "attractor_robustness",
+    "average_sensitivity",
+    "basin_entropy",
+    "behaviour_name",
+    "clap_transitions",
+    "clopper_pearson_interval",
+    "derrida_curve",
+    "measures_table",
+    "move_name",
+    "parse_state",
+    "read_attractors_csv",
+    "read_landscape_json",
+    "read_transition_graphml",
+    "read_transition_json",
+    "reconstruct",
+    "sensitivities",
+    "state_string",
+    "synchronous_landscape",
+    "transition_graph",
+    "transition_table",
+    "wilson_interval",
+    "word_string",
+    "write_attractors_csv",
+    "write_landscape_json",
+    "write_transition_graphml",
+    "write_transition_json",
+]
