@@ -68,12 +68,14 @@ def _run_one(config_dict: dict, seed: int, run_dir: str, run_id: int, record: bo
 def _client(scheduler: str | None, workers: int):
     from dask.distributed import Client, LocalCluster
 
+    logging.getLogger("distributed").setLevel(logging.WARNING)  # dask's INFO chatter is not for users
+
     if scheduler:
         try:
             return Client(scheduler, timeout="5s"), None
         except (OSError, TimeoutError) as exc:
             raise SchedulerError(f"The 'scheduler' address {scheduler!r} cannot be reached: {exc}.") from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.WARNING)
     return Client(cluster), cluster
 
 

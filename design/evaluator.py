@@ -3,12 +3,14 @@
 :class:`FlipEvaluator` holds the current network (in the kernel's form, its truth tables edited in
 place), its error on the current phase's training batch and its complete trajectories.  With
 ``shortcuts=True`` a candidate that flips entry ``(node, row)`` is evaluated exactly but cheaply
-(the kernel tracks which trial read which entry):
+exactly:
 
-1. *Unread entries.*  A trial that never read the entry keeps its trajectory and its score sums;
-   only the trials that read it are simulated again, and if no trial read it the candidate's error
-   is the current error and nothing is simulated.
-2. *Early rejection.*  A candidate is accepted when its error is ``<= threshold`` (the current error
+1. *Unread entries.*  A trial that never reads the entry keeps its trajectory and its score sums;
+   if no trial reads it, the candidate's error is the current error and nothing is simulated.
+2. *Partial re-simulation* (:mod:`sim.incremental`, up to 64 trials).  A trial that reads it is
+   re-simulated only from a step that reads it until its trajectory merges back into the stored one
+   (same state and pose).  With more trials, every trial that read the entry is simulated again.
+3. *Early rejection.*  A candidate is accepted when its error is ``<= threshold`` (the current error
    for a descent; a drawn threshold for annealing); re-simulation stops as soon as a lower bound of
    the mean error exceeds the threshold.
 
@@ -23,7 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.coupling import Coupling
-from sim.kernel import KernelNetwork, evaluate
+from sim import incremental as inc
+from sim.kernel import _FULL, KernelNetwork, evaluate
 from sim.scoring import errors_from_sums
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
@@ -49,6 +52,7 @@ class _Pending:
     trials: np.ndarray | None = None
     sums: np.ndarray | None = None
     reads: np.ndarray | None = None
+    resim: inc.Resimulation | None = None
 
 
 class FlipEvaluator:
@@ -74,16 +78,31 @@ class FlipEvaluator:
         self.steps_full = 0
         self.sums: np.ndarray | None = None
         self.reads: np.ndarray | None = None
+        self._ref: inc.Reference | None = None
+        self._masks: np.ndarray | None = None
+        self._scratch: tuple | None = None
         self._pending: _Pending | None = None
 
     def set_batch(self, batch: TrialBatch) -> float:
         """Switch to a new training batch (a phase change) and re-evaluate the current network."""
         self.batch = batch
+        self._ref = None
+        if self.shortcuts and batch.n <= inc.MAX_TRIALS:
+            self._reference()
+            self.trial_errors = errors_from_sums(self._ref.sums, batch.coef)
+            self.error = float(np.mean(self.trial_errors))
+            self._count(batch.n * batch.steps)
+            return self.error
         ev = evaluate(self.kn, batch, self.coupling, self.world, track_reads=self.shortcuts)
         self._count(ev.steps_simulated)
         self.trial_errors, self.sums, self.reads = ev.errors, ev.sums, ev.reads
         self.error = ev.mean_error
         return self.error
+
+    def _reference(self) -> None:
+        self._ref = inc.record_reference(self.kn, self.batch, self.coupling, self.world)
+        self._masks = inc.table_masks(self.kn)
+        self._scratch = inc.new_scratch(self._ref)
 
     def _count(self, simulated: int) -> None:
         self.steps_simulated += simulated
@@ -106,6 +125,19 @@ class FlipEvaluator:
         self._pending = p
         if not self.shortcuts:
             return self._full(p)
+        if self._ref is not None:
+            self._masks[node, row] ^= _FULL
+            res = inc.resimulate(self.kn, self.batch, self.coupling, self.world, self._ref, node, row, self._masks, self._scratch, threshold)
+            self._count(res.steps_simulated)
+            p.resim = res
+            if res.rejected:
+                return REJECTED_EARLY, float("nan")
+            if res.affected == 0:
+                p.error, p.trials = self.error, self.trial_errors
+                return UNREAD, self.error
+            p.trials = errors_from_sums(res.sums, self.batch.coef)
+            p.error = float(np.mean(p.trials))
+            return EVALUATED, p.error
         affected = np.flatnonzero(self.reads[:, node, row])
         if affected.size == 0:
             self.steps_full += self.batch.n * self.batch.steps
@@ -157,7 +189,12 @@ class FlipEvaluator:
         """Keep the proposed candidate as the current network."""
         p = self._pending
         self.error, self.trial_errors = p.error, p.trials
-        if self.shortcuts:
+        if self._ref is not None:
+            if p.kind == "flip":
+                inc.commit(p.resim, self._ref, self._scratch, self.batch)
+            else:
+                self._reference()
+        elif self.shortcuts:
             self.sums, self.reads = p.sums, p.reads
         self._pending = None
 
@@ -166,6 +203,8 @@ class FlipEvaluator:
         p = self._pending
         if p.kind == "flip":
             self.kn.tables[p.node, p.row] ^= 1
+            if self._ref is not None:
+                self._masks[p.node, p.row] ^= _FULL
         else:
             self.kn.regs[p.node, p.slot] = p.old_regulator
         self._pending = None
