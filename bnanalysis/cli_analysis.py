@@ -1,0 +1,56 @@
+"""Subcommands of the analysis layer: ``analyze`` (and ``view``, ``landscape``, ``compare`` when present)."""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+__all__ = ["add_commands"]
+
+
+def cmd_analyze(args) -> int:
+    from bnanalysis.run_analysis import analyze, load_subject
+
+    net, coupling, run = load_subject(args.subject, args.network)
+    res = analyze(net, coupling, args.out, run=run, autonomous=args.autonomous, asynchronous=args.async_, method=args.method, seed=args.seed)
+    print(res.landscape.summary(possible_only=not args.all_words))
+    if res.clap is not None and len(res.clap):
+        c = res.clap
+        print(f"\nclap transitions: {int(c['switched'].sum())} of {len(c)} (attractor, phase-group) outcomes switch attractor; "
+              f"behaviours after a clap: {', '.join(sorted(set(c['behaviour_after'].astype(str)))[:6])}")
+    if res.measures is not None:
+        cols = [col for col in ("word", "n_attractors", "basin_entropy", "mean_robustness", "average_sensitivity", "derrida_1") if col in res.measures]
+        m = res.measures
+        if "possible" in m and not args.all_words:
+            m = m[m["possible"].fillna(True).astype(bool)]
+        print("\nmeasures:\n" + m[cols].to_string(index=False, max_rows=40))
+    if res.reconstruction is not None:
+        st = res.reconstruction.steps
+        print(f"\nreconstruction: {len(st)} steps, {100 * st['on_attractor'].mean():.0f}% on an attractor, "
+              f"{len(res.reconstruction.changes)} attractor changes")
+    print(f"\nfiles in {args.out}: " + " ".join(p.name for p in res.files))
+    return 0
+
+
+def add_commands(sub) -> None:
+    """Add the analysis subcommands to the ``bnrobot`` parser."""
+    a = sub.add_parser(
+        "analyze", help="attractor landscape, transitions and measures of a network or a recorded run",
+        description="Exhaustive attractors and basins under every input word, the input-driven transition graph, "
+        "clap transitions, Derrida curve and other measures; for a recording (.mcap) also every step mapped onto the landscape.",
+    )
+    a.add_argument("subject", type=Path, help="a network (.json, .bnet) or a recording (.mcap)")
+    a.add_argument("--network", type=Path, help="with a recording: check that it was made with this network")
+    a.add_argument("--out", type=Path, default=Path("analysis-out"), help="output directory (default analysis-out)")
+    a.add_argument("--autonomous", action="store_true", help="analyse the network with no input clamped")
+    a.add_argument("--async", dest="async_", action="store_true", help="also the asynchronous attractors (up to 2^16 states)")
+    a.add_argument("--method", choices=["auto", "exhaustive", "sample"], default="auto", help="exhaustive up to 25 free nodes, else sampled (default auto)")
+    a.add_argument("--all-words", action="store_true", help="print words the sensors cannot produce too")
+    a.add_argument("--seed", type=int, default=0, help="seed of sampled estimates (default 0)")
+    a.set_defaults(func=cmd_analyze)
+    for name in ("bnanalysis.views.cli", "bnanalysis.studies.cli"):
+        try:
+            mod = importlib.import_module(name)
+        except ImportError:
+            continue
+        mod.add_commands(sub)

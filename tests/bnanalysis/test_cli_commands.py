@@ -1,0 +1,88 @@
+"""End-to-end tests of `bnrobot record` and `bnrobot analyze` (files, values, errors)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from bnanalysis.cli import main
+from logs.run import read_run
+from sim import Coupling, TaskConfig, make_trials, random_network, save_network, simulate
+
+
+@pytest.fixture()
+def net_file(tmp_path):
+    c = Coupling()
+    net = random_network(20, 3, rng=4).with_roles(inputs=c.input_nodes, outputs=c.output_nodes)
+    p = tmp_path / "net.bnet"
+    save_network(net, p)
+    return net, p
+
+
+def test_record_writes_what_the_kernel_simulates(tmp_path, net_file, capsys):
+    net, p = net_file
+    out = tmp_path / "run.mcap"
+    assert main(["record", "--network", str(p), "--trials", "3", "--steps", "120", "--clap-range", "50", "70",
+                 "--seed", "9", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "median E" in text and text.count("\n") >= 5
+    run = read_run(out)
+    task = TaskConfig(steps=120, clap_range=(50, 70))
+    tr = simulate(net, make_trials(3, task, 20, 9), task=task)
+    assert np.array_equal(run.states().reshape(3, 120, 20), tr.states)
+    assert np.allclose(run.trials["error"].to_numpy(), tr.errors, rtol=0, atol=0)
+    assert run.meta["seed"] == 9 and run.meta["steps"] == 120
+    # never silently overwritten
+    assert main(["record", "--network", str(p), "--trials", "1", "--steps", "10", "--clap", "5", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "exists" in err[0]
+
+
+@pytest.mark.parametrize(
+    "argv,needle",
+    [
+        (["record", "--steps", "0"], "'steps'"),
+        (["record", "--clap", "2000"], "clap"),
+        (["record", "--sensor-noise", "1.5"], "'sensor_noise' parameter must be in [0.0, 1.0]; got 1.5"),
+        (["record", "--network", "/nonexistent.bnet"], "Cannot read network file"),
+    ],
+)
+def test_record_bad_input_is_one_line_exit_2(tmp_path, argv, needle, capsys):
+    assert main([*argv, "--out", str(tmp_path / "x.mcap")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0]
+
+
+def test_analyze_recording(tmp_path, net_file, capsys):
+    net, p = net_file
+    rec = tmp_path / "run.mcap"
+    assert main(["record", "--network", str(p), "--trials", "2", "--steps", "80", "--clap-range", "30", "40", "--out", str(rec)]) == 0
+    out = tmp_path / "an"
+    assert main(["analyze", str(rec), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "reconstruction: 160 steps" in text
+    att = pd.read_csv(out / "attractors.csv", dtype={"word": str, "states": str})
+    for col in ("word", "attractor", "period", "basin_size", "states", "behaviour"):
+        assert col in att.columns
+    # basins of each word cover the 2^15 free states exactly
+    sizes = att.groupby("word")["basin_size"].sum()
+    assert (sizes == 2**15).all() and len(sizes) == 32
+    assert all(len(s) == 20 for s in att["states"].str.split(" ").explode())
+    steps = pd.read_parquet(out / "reconstruction.parquet")
+    assert len(steps) == 160 and steps["consistent"].all()
+    for name in ("transitions.graphml", "clap_transitions.csv", "measures.csv", "derrida.csv", "attractor_changes.csv", "visited.graphml"):
+        assert (out / name).is_file()
+    # a recording with another network is refused
+    other = tmp_path / "other.json"
+    save_network(random_network(20, 3, rng=5).with_roles(inputs=(0, 1, 2, 3, 4), outputs=(5, 6)), other)
+    assert main(["analyze", str(rec), "--network", str(other), "--out", str(out)]) == 2
+    assert "does not match" in capsys.readouterr().err
+    assert main(["analyze", str(tmp_path / "nope.mcap"), "--out", str(out)]) == 2
+
+
+def test_analyze_network_autonomous(tmp_path, net_file):
+    _, p = net_file
+    assert main(["analyze", str(p), "--autonomous", "--out", str(tmp_path / "a")]) == 0
+    att = pd.read_csv(tmp_path / "a" / "attractors.csv", dtype={"word": str})
+    assert att["word"].isna().all() and att["basin_size"].sum() == 2**20
