@@ -46,14 +46,14 @@ class Reference:
         Row t: the pose at the sensor reading of step t (after its perturbation); row T + 1: the final pose.
     score : ndarray of shape (n, T + 1), uint8  (row t: score of step t)
     sums : ndarray of shape (n, P), int64  (phase score sums)
-    zero_lb : ndarray of shape (T + 1,), float64  (sum over trials of c_p * zeros in steps 1..t)
+    zcum : ndarray of shape (n, T + 1), float64  (per trial: sum of c_p over its zero scores in steps 1..t)
     """
 
     words: np.ndarray
     pose: np.ndarray
     score: np.ndarray
     sums: np.ndarray
-    zero_lb: np.ndarray
+    zcum: np.ndarray
 
 
 @dataclass
@@ -68,19 +68,33 @@ class Resimulation:
     last: int
 
 
+_DEBRUIJN_INT = 0x03F79D71B4CB0A89
+_DEBRUIJN = np.uint64(_DEBRUIJN_INT)
+_DEBRUIJN_INDEX = np.zeros(64, dtype=np.int64)
+for _i in range(64):
+    _DEBRUIJN_INDEX[((_DEBRUIJN_INT << _i) & 0xFFFFFFFFFFFFFFFF) >> 58] = _i
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _lowest_lane(a):  # pragma: no cover - compiled
+    """(index of the lowest set bit of a != 0, that bit)."""
+    low = a & (~a + np.uint64(1))
+    return _DEBRUIJN_INDEX[(low * _DEBRUIJN) >> np.uint64(58)], low
+
+
 @numba.njit(cache=True, nogil=True)
-def _zero_lb(score, claps, nclaps, coef, out):  # pragma: no cover - compiled
+def _zero_cum(score, claps, nclaps, coef, out):  # pragma: no cover - compiled
     n, T1 = score.shape
-    out[:] = 0.0
     for j in range(n):
         ph = 0
         acc = 0.0
+        out[j, 0] = 0.0
         for t in range(1, T1):
             while ph < nclaps[j] and claps[j, ph] < t:
                 ph += 1
             if score[j, t] == 0:
                 acc += coef[j, ph]
-            out[t] += acc
+            out[j, t] = acc
 
 
 def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig) -> Reference:
@@ -99,9 +113,9 @@ def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, w
     pose[:, T + 1] = r_final
     score = np.zeros((n, T + 1), dtype=np.uint8)
     score[:, 1:] = r_score
-    zlb = np.zeros(T + 1)
-    _zero_lb(score, batch.claps, batch.n_claps, batch.coef, zlb)
-    return Reference(words, pose, score, sums, zlb)
+    zcum = np.zeros((n, T + 1))
+    _zero_cum(score, batch.claps, batch.n_claps, batch.coef, zcum)
+    return Reference(words, pose, score, sums, zcum)
 
 
 def new_scratch(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -113,22 +127,20 @@ def new_scratch(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
 def _resim(
     node, row, regs, kdeg, masks, free, is_input, sound_node, light_nodes, code, left_node, right_node,
     claps, nclaps, pstep, pangle, coef, soff, wfac, noisy, T, speed, dt, L, lo, hi, lx, ly,
-    ref_words, ref_pose, ref_score, ref_sums, zero_lb,
+    ref_words, ref_pose, ref_score, ref_sums, zcum,
     s_words, s_pose, s_score, s_active, use_bound, bound_total,
 ):  # pragma: no cover - compiled
     n = ref_pose.shape[0]
     N = kdeg.size
     one = np.uint64(1)
     valid = _FULL if n == 64 else (one << np.uint64(n)) - one
-    freemask_words = np.zeros(N, dtype=np.bool_)
-    for fi in range(free.size):
-        freemask_words[free[fi]] = True
     # 1. lanes reading (node, row) at each step of the stored trajectories
     k = kdeg[node]
     reads = np.zeros(T + 1, dtype=np.uint64)
     affected = np.uint64(0)
     first_read = 0
     last_read = 0
+    frontier = np.full(n, T, dtype=np.int64)  # steps up to which each lane's candidate zeros are known
     for t in range(1, T + 1):
         m = valid
         for jj in range(k):
@@ -140,6 +152,11 @@ def _resim(
                 m &= ~w
         reads[t] = m
         if m != 0:
+            fresh = m & ~affected
+            while fresh:
+                j, bit = _lowest_lane(fresh)
+                fresh ^= bit
+                frontier[j] = t - 1
             affected |= m
             if first_read == 0:
                 first_read = t
@@ -156,7 +173,12 @@ def _resim(
     ths = np.zeros(n)
     ph = np.zeros(n, dtype=np.int64)
     active = np.uint64(0)
-    delta_lb = 0.0
+    # lower bound of the sum of the candidate's errors: its zeros up to each lane's frontier
+    lb = 0.0
+    for j in range(n):
+        lb += zcum[j, frontier[j]]
+    if use_bound and lb > bound_total:
+        return sums, affected, True, 0, first_read, 0
     simulated = 0
     last_active = 0
     for t in range(first_read, T + 1):
@@ -168,22 +190,34 @@ def _resim(
         # merge check for lanes that were active in step t - 1
         if active != 0:
             diff = np.uint64(0)
-            for i in range(N):
-                if freemask_words[i]:
-                    diff |= words[i] ^ ref_words[t - 1, i]
-            for j in range(n):
-                bit = one << np.uint64(j)
-                if active & bit:
-                    if pstep[j] == t:
-                        ths[j] = _turn(ths[j], pangle[j])
-                    if (diff & bit) == 0 and xs[j] == ref_pose[j, t, 0] and ys[j] == ref_pose[j, t, 1] and ths[j] == ref_pose[j, t, 2]:
-                        active &= ~bit
+            for fi in range(free.size):
+                i = free[fi]
+                diff |= words[i] ^ ref_words[t - 1, i]
+            a = active
+            while a:
+                j, bit = _lowest_lane(a)
+                a ^= bit
+                if pstep[j] == t:
+                    ths[j] = _turn(ths[j], pangle[j])
+                if (diff & bit) == 0 and xs[j] == ref_pose[j, t, 0] and ys[j] == ref_pose[j, t, 1] and ths[j] == ref_pose[j, t, 2]:
+                    active &= ~bit
+                    # merged: identical to the stored trajectory until its next read of the entry
+                    nxt = T + 1
+                    for tt in range(t, T + 1):
+                        if (reads[tt] >> np.uint64(j)) & one:
+                            nxt = tt
+                            break
+                    lb += zcum[j, nxt - 1] - zcum[j, t - 1]
+                    frontier[j] = nxt - 1
             join = reads[t] & ~active
         if join != 0:
             for i in range(N):
                 words[i] = (words[i] & ~join) | (ref_words[t - 1, i] & join)
-            for j in range(n):
-                if (join >> np.uint64(j)) & one:
+            a = join
+            while a:
+                j, bit = _lowest_lane(a)
+                a ^= bit
+                if True:
                     xs[j] = ref_pose[j, t, 0]
                     ys[j] = ref_pose[j, t, 1]
                     ths[j] = ref_pose[j, t, 2]
@@ -196,9 +230,11 @@ def _resim(
         words[sound_node] &= ~active
         for b in range(4):
             words[light_nodes[b]] &= ~active
-        for j in range(n):
-            bit = one << np.uint64(j)
-            if active & bit:
+        a = active
+        while a:
+            j, bit = _lowest_lane(a)
+            a ^= bit
+            if True:
                 while ph[j] < nclaps[j] and claps[j, ph[j]] < t:
                     ph[j] += 1
                 snd = ph[j] < nclaps[j] and claps[j, ph[j]] == t
@@ -219,6 +255,18 @@ def _resim(
         for fi in range(free.size):
             i = free[fi]
             kk = kdeg[i]
+            if kk == 3:  # the paper's K: the same multiplexer tree, unrolled
+                x2 = words[regs[i, 2]]
+                x1 = words[regs[i, 1]]
+                x0 = words[regs[i, 0]]
+                m01 = (x2 & masks[i, 1]) | (~x2 & masks[i, 0])
+                m23 = (x2 & masks[i, 3]) | (~x2 & masks[i, 2])
+                m45 = (x2 & masks[i, 5]) | (~x2 & masks[i, 4])
+                m67 = (x2 & masks[i, 7]) | (~x2 & masks[i, 6])
+                m03 = (x1 & m23) | (~x1 & m01)
+                m47 = (x1 & m67) | (~x1 & m45)
+                new[i] = (x0 & m47) | (~x0 & m03)
+                continue
             size = 1 << kk
             for r in range(size):
                 buf[r] = masks[i, r]
@@ -234,9 +282,11 @@ def _resim(
             s_words[t, i] = new[i]
         wl = words[left_node]
         wr = words[right_node]
-        for j in range(n):
-            bit = one << np.uint64(j)
-            if active & bit:
+        a = active
+        while a:
+            j, bit = _lowest_lane(a)
+            a ^= bit
+            if True:
                 sh = np.uint64(j)
                 vl = 0.0
                 vr = 0.0
@@ -254,13 +304,15 @@ def _resim(
                 d = s - int(ref_score[j, t])
                 if d != 0:
                     sums[j, p] += d
-                    delta_lb -= d * coef[j, p]
+                if s == 0:
+                    lb += coef[j, p]
+                frontier[j] = t
                 simulated += 1
                 if t == T:
                     s_pose[j, T + 1, 0] = xs[j]
                     s_pose[j, T + 1, 1] = ys[j]
                     s_pose[j, T + 1, 2] = ths[j]
-        if use_bound and zero_lb[t] + delta_lb > bound_total:
+        if use_bound and lb > bound_total:
             return sums, affected, True, simulated, first_read, last_active
     return sums, affected, False, simulated, first_read, last_active
 
@@ -316,7 +368,7 @@ def resimulate(
     s_words, s_pose, s_score, s_active = scratch
     s_active[:] = 0
     sums, affected, rejected, simulated, first, last = _resim(
-        node, row, *_args(kn, batch, coupling, world, masks), ref.words, ref.pose, ref.score, ref.sums, ref.zero_lb,
+        node, row, *_args(kn, batch, coupling, world, masks), ref.words, ref.pose, ref.score, ref.sums, ref.zcum,
         s_words, s_pose, s_score, s_active, bound is not None, 0.0 if bound is None else (bound + BOUND_MARGIN) * batch.n,
     )
     return Resimulation(sums, int(affected), bool(rejected), int(simulated), int(first), int(last))
@@ -327,5 +379,5 @@ def commit(res: Resimulation, ref: Reference, scratch: tuple, batch: TrialBatch)
     s_words, s_pose, s_score, s_active = scratch
     if res.affected:
         _commit(res.first, res.last, batch.steps, s_words, s_pose, s_score, s_active, ref.words, ref.pose, ref.score)
-        _zero_lb(ref.score, batch.claps, batch.n_claps, batch.coef, ref.zero_lb)
+        _zero_cum(ref.score, batch.claps, batch.n_claps, batch.coef, ref.zcum)
     ref.sums[...] = res.sums
