@@ -24,7 +24,7 @@ import numpy as np
 
 from logs.errors import ParameterError
 from sim.coupling import Coupling
-from sim.kernel import _FULL, BOUND_MARGIN, KernelNetwork, _call, _dist2, _move, _sector, _sense, _turn
+from sim.kernel import _FULL, BOUND_MARGIN, KernelNetwork, _call, _dist2, _move, _sector, _sense, _turn, _update
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
 
@@ -250,33 +250,7 @@ def _resim(
                 s_pose[j, t, 1] = ys[j]
                 s_pose[j, t, 2] = ths[j]
         # synchronous update (all lanes; only the active ones matter)
-        for i in range(N):
-            new[i] = words[i]
-        for fi in range(free.size):
-            i = free[fi]
-            kk = kdeg[i]
-            if kk == 3:  # the paper's K: the same multiplexer tree, unrolled
-                x2 = words[regs[i, 2]]
-                x1 = words[regs[i, 1]]
-                x0 = words[regs[i, 0]]
-                m01 = (x2 & masks[i, 1]) | (~x2 & masks[i, 0])
-                m23 = (x2 & masks[i, 3]) | (~x2 & masks[i, 2])
-                m45 = (x2 & masks[i, 5]) | (~x2 & masks[i, 4])
-                m67 = (x2 & masks[i, 7]) | (~x2 & masks[i, 6])
-                m03 = (x1 & m23) | (~x1 & m01)
-                m47 = (x1 & m67) | (~x1 & m45)
-                new[i] = (x0 & m47) | (~x0 & m03)
-                continue
-            size = 1 << kk
-            for r in range(size):
-                buf[r] = masks[i, r]
-            for jj in range(kk - 1, -1, -1):
-                x = words[regs[i, jj]]
-                nx = ~x
-                size >>= 1
-                for r in range(size):
-                    buf[r] = (x & buf[2 * r + 1]) | (nx & buf[2 * r])
-            new[i] = buf[0]
+        _update(words, new, regs, kdeg, masks, free, buf)
         for i in range(N):
             words[i] = new[i]
             s_words[t, i] = new[i]

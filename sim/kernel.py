@@ -99,6 +99,42 @@ class Evaluation:
         return float(np.mean(self.errors)) if self.errors is not None else float("inf")
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _update(words, new, regs, kdeg, masks, free, buf):  # pragma: no cover - compiled
+    """One synchronous update of bit-sliced ``words`` into ``new`` (inputs copied, free nodes updated).
+
+    Node i's value is its truth table (``masks[i, r]``: 0 or all ones) read through a multiplexer
+    tree on its regulators, the last regulator (least significant bit of the row) first.
+    """
+    for i in range(words.size):
+        new[i] = words[i]
+    for fi in range(free.size):
+        i = free[fi]
+        k = kdeg[i]
+        if k == 3:  # the paper's K: the same tree, unrolled
+            x2 = words[regs[i, 2]]
+            x1 = words[regs[i, 1]]
+            x0 = words[regs[i, 0]]
+            m01 = (x2 & masks[i, 1]) | (~x2 & masks[i, 0])
+            m23 = (x2 & masks[i, 3]) | (~x2 & masks[i, 2])
+            m45 = (x2 & masks[i, 5]) | (~x2 & masks[i, 4])
+            m67 = (x2 & masks[i, 7]) | (~x2 & masks[i, 6])
+            m03 = (x1 & m23) | (~x1 & m01)
+            m47 = (x1 & m67) | (~x1 & m45)
+            new[i] = (x0 & m47) | (~x0 & m03)
+            continue
+        size = 1 << k
+        for r in range(size):
+            buf[r] = masks[i, r]
+        for jj in range(k - 1, -1, -1):
+            x = words[regs[i, jj]]
+            nx = ~x
+            size >>= 1
+            for r in range(size):
+                buf[r] = (x & buf[2 * r + 1]) | (nx & buf[2 * r])
+        new[i] = buf[0]
+
+
 @numba.njit(cache=True, nogil=True)
 def _run(
     regs, kdeg, tabs, free, sound_node, light_nodes, code, left_node, right_node,
@@ -175,22 +211,11 @@ def _run(
                     r_sector[g, t - 1] = sec
                     r_sound[g, t - 1] = 1 if snd else 0
             # 2. synchronous update of the free nodes from the clamped state
-            for i in range(N):
-                new[i] = words[i]
-            for fi in range(free.size):
-                i = free[fi]
-                k = kdeg[i]
-                size = 1 << k
-                for r in range(size):
-                    buf[r] = masks[i, r]
-                for jj in range(k - 1, -1, -1):
-                    x = words[regs[i, jj]]
-                    nx = ~x
-                    size >>= 1
-                    for r in range(size):
-                        buf[r] = (x & buf[2 * r + 1]) | (nx & buf[2 * r])
-                new[i] = buf[0]
-                if track:
+            _update(words, new, regs, kdeg, masks, free, buf)
+            if track:
+                for fi in range(free.size):
+                    i = free[fi]
+                    k = kdeg[i]
                     mt[0] = valid
                     size = 1
                     for jj in range(k):
