@@ -205,9 +205,16 @@ def cmd_demo(args) -> int:
     cb = _ProgressCallback(cfg.total_iterations)
     res = design_run(cfg, args.seed, out, callbacks=[cb], overwrite=True)
     print(f"training error {res['train_error']:.3f}, median test error {res['test_median']:.3f} ({res['seconds']:.1f} s)")
+    from bnanalysis.views import convert
+
+    convert(out / "train.mcap", out / "train.rrd")
+    convert(out / "design.mcap", out / "design.rrd")
     print(f"files in {out.resolve()}:")
-    for name in ("network.json", "network.bnet", "design.mcap", "train.mcap", "test.mcap", "result.json"):
-        print(f"  {name}")
+    for name, what in (("network.json", "the designed network (lossless)"), ("network.bnet", "the same for BoolNet/PyBoolNet/mpbn"),
+                       ("design.mcap", "the search, one row per iteration"), ("train.mcap", "the network's training trials, every step"),
+                       ("test.mcap", "its test trials"), ("train.rrd", "the training trials in rerun: rerun train.rrd"),
+                       ("design.rrd", "the search in rerun"), ("result.json", "errors, seeds, timing")):
+        print(f"  {name:<13} {what}")
     print("open the .mcap files in Foxglove Studio, or read them with logs.read_run(path)")
     return 0
 

@@ -32,6 +32,29 @@ def cmd_analyze(args) -> int:
     return 0
 
 
+def cmd_view(args) -> int:
+    import logging
+    import warnings
+
+    logging.getLogger("bnanalysis.views").setLevel(logging.ERROR)  # the warning is printed once, below
+    from bnanalysis.views import convert
+
+    if args.out is not None:
+        out = args.out
+    elif args.input.is_dir():
+        out = args.input / "view.rrd"
+    else:
+        out = args.input.with_suffix(".rrd")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        path = convert(args.input, out, analysis_dir=args.analysis, spawn=args.spawn)
+    for w in caught:
+        if "Viewer" in type(w.message).__name__ or args.spawn:
+            print(f"bnrobot view: warning: {w.message}")
+    print(f"rerun recording written to {path} (open it with: rerun {path})")
+    return 0
+
+
 def add_commands(sub) -> None:
     """Add the analysis subcommands to the ``bnrobot`` parser."""
     a = sub.add_parser(
@@ -48,7 +71,17 @@ def add_commands(sub) -> None:
     a.add_argument("--all-words", action="store_true", help="print words the sensors cannot produce too")
     a.add_argument("--seed", type=int, default=0, help="seed of sampled estimates (default 0)")
     a.set_defaults(func=cmd_analyze)
-    for name in ("bnanalysis.views.cli", "bnanalysis.studies.cli"):
+    v = sub.add_parser(
+        "view", help="convert a recording, a design log or a campaign to a rerun .rrd (and open it)",
+        description="Converts a run recording (with its attractor landscape when --analysis is given or computable), "
+        "a design search log or a campaign directory into a rerun recording with a default blueprint.",
+    )
+    v.add_argument("input", type=Path, help="run .mcap, design.mcap, a design output directory or a campaign directory")
+    v.add_argument("--analysis", type=Path, help="directory written by 'bnrobot analyze' for this recording")
+    v.add_argument("--out", type=Path, help="output .rrd (default: the input with .rrd)")
+    v.add_argument("--spawn", action="store_true", help="open the rerun viewer (needs a display; says so when there is none)")
+    v.set_defaults(func=cmd_view)
+    for name in ("bnanalysis.studies.cli",):
         try:
             mod = importlib.import_module(name)
         except ImportError:

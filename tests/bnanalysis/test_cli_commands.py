@@ -86,3 +86,19 @@ def test_analyze_network_autonomous(tmp_path, net_file):
     assert main(["analyze", str(p), "--autonomous", "--out", str(tmp_path / "a")]) == 0
     att = pd.read_csv(tmp_path / "a" / "attractors.csv", dtype={"word": str})
     assert att["word"].isna().all() and att["basin_size"].sum() == 2**20
+
+
+def test_view_command(tmp_path, net_file, capsys, monkeypatch):
+    _, p = net_file
+    rec = tmp_path / "run.mcap"
+    assert main(["record", "--network", str(p), "--trials", "2", "--steps", "60", "--clap-range", "20", "30", "--out", str(rec)]) == 0
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    capsys.readouterr()
+    assert main(["view", str(rec), "--spawn"]) == 0
+    out = capsys.readouterr().out
+    assert "warning: No display" in out and (tmp_path / "run.rrd").stat().st_size > 0
+    (tmp_path / "bad.mcap").write_text("not mcap")
+    assert main(["view", str(tmp_path / "bad.mcap")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not an MCAP file" in err[0]
