@@ -13,7 +13,9 @@ The modules, one concept each:
 * :mod:`bnanalysis.transitions` -- input-driven attractor transition graph, clap transitions;
 * :mod:`bnanalysis.measures` -- sensitivity, Derrida curve, robustness, basin entropy;
 * :mod:`bnanalysis.reconstruction` -- a recorded run mapped onto the landscape;
-* :mod:`bnanalysis.bench` -- timings against the targets.
+* :mod:`bnanalysis.bench` -- timings against the targets;
+* :mod:`bnanalysis.views` -- runs, searches and landscapes in rerun (imports rerun lazily);
+* :mod:`bnanalysis.studies` -- error landscapes, random walks, search diagnostics, comparisons.
 """
 
 from bnanalysis.asynchronous import asynchronous_landscape

@@ -1,4 +1,4 @@
-"""Subcommands of the analysis layer: ``analyze`` (and ``view``, ``landscape``, ``compare`` when present)."""
+"""Subcommands of the analysis layer: ``analyze``, ``view``, and the studies' ``landscape``, ``compare`` and ``methods``."""
 
 from __future__ import annotations
 

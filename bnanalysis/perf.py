@@ -92,6 +92,12 @@ def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo
     echo(f"  design run ({d['iterations']} it.) {d['design_seconds']:6.1f} s, shortcuts saved {100 * d['saved_fraction']:.0f}% of trial-steps"
          + ("" if quick else "   (target <= 20 s)"))
     echo(f"  campaign of 30 runs on 2 cores (projected) {d['campaign_projection_seconds_2_cores'] / 60:.1f} min" + ("" if quick else "   (target <= 5 min)"))
+    from bnanalysis.studies.neighbourhood import bench_neighbourhood
+
+    nb = bench_neighbourhood(repeat=2 if quick else 5, networks=1 if quick else 3, steps=200 if quick else 1000)
+    results["neighbourhood"] = nb
+    echo(f"  one-flip neighbourhood ({nb['entries']} x {nb['trials']} x {nb['steps']}) {nb['seconds']:.3f} s wall, "
+         f"{nb['cpu_seconds']:.3f} s CPU   (target <= 1 s)")
     try:
         from bnanalysis.bench import bench_landscape
 
