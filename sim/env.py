@@ -23,7 +23,7 @@ import numpy as np
 from logs.errors import ParameterError
 from sim.trials import TrialSpec, make_trials, noise_arrays
 from sim.task import TaskConfig
-from sim.world import WorldConfig, distance2, light_sector, move, sense_sector, turn
+from sim.world import WorldConfig, distance2, heading_vector, move_cs, pivot_constants, sector_cs, sense_sector, turn
 
 __all__ = ["EpuckEnv"]
 
@@ -62,6 +62,7 @@ class EpuckEnv:
         spec.check(len(spec.state0), self.task.steps)
         self.spec = spec
         self.x, self.y, self.theta = spec.x, spec.y, spec.heading
+        self.c, self.s = heading_vector(self.theta)
         self.offset, self.factor = noise_arrays(spec.noise_seed, self.task.steps, self.world)
         self.claps = set(spec.claps)
         self.t = 1
@@ -86,7 +87,10 @@ class EpuckEnv:
         v_left = w.speed * self.factor[self.t - 1, 0] if left else 0.0
         v_right = w.speed * self.factor[self.t - 1, 1] if right else 0.0
         before = distance2(self.x, self.y, w.light_x, w.light_y)
-        self.x, self.y, self.theta = move(self.x, self.y, self.theta, v_left, v_right, w.dt, w.wheel_base, w.lo, w.hi)
+        pc = pivot_constants(v_left, v_right, w.dt, w.wheel_base) if v_left != v_right else (0.0, 0.0, 1.0, 0.0, 1.0, 0.0)
+        self.x, self.y, self.theta, self.c, self.s = move_cs(
+            self.x, self.y, self.theta, self.c, self.s, v_left, v_right, w.dt, *pc, w.lo, w.hi
+        )
         after = distance2(self.x, self.y, w.light_x, w.light_y)
         phase = sum(1 for c in self.claps if c < self.t)
         score = int(after < before) if phase % 2 == 0 else int(after > before)
@@ -106,9 +110,10 @@ class EpuckEnv:
     def _perturb(self) -> None:
         if self.t == self.spec.perturb_step:
             self.theta = turn(self.theta, self.spec.perturb_angle)
+            self.c, self.s = heading_vector(self.theta)
 
     def _observe(self) -> dict:
         w = self.world
-        sector = light_sector(self.x, self.y, self.theta, w.light_x, w.light_y)
+        sector = sector_cs(self.x, self.y, self.c, self.s, w.light_x, w.light_y)
         sector = sense_sector(sector, int(self.offset[self.t - 1]))
         return {"sector": sector, "sound": int(self.t in self.claps), "step": self.t}

@@ -24,7 +24,7 @@ import numpy as np
 
 from logs.errors import ParameterError
 from sim.coupling import Coupling
-from sim.kernel import _FULL, BOUND_MARGIN, KernelNetwork, _call, _dist2, _move, _sector, _sense, _turn, _update
+from sim.kernel import _FULL, BOUND_MARGIN, KernelNetwork, _call, _dist2, _drive, _heading, _sector, _sense, _turn, _update, pivot_table
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
 
@@ -42,8 +42,9 @@ class Reference:
     ----------
     words : ndarray of shape (T + 1, N), dtype=uint64
         Bit-sliced BN state after each step (row 0: the initial state).
-    pose : ndarray of shape (n, T + 2, 3), float64
-        Row t: the pose at the sensor reading of step t (after its perturbation); row T + 1: the final pose.
+    pose : ndarray of shape (n, T + 2, 5), float64
+        Row t: the pose (x, y, theta, cos theta, sin theta) at the sensor reading of step t (after its
+        perturbation); row T + 1: the final pose.
     score : ndarray of shape (n, T + 1), uint8  (row t: score of step t)
     sums : ndarray of shape (n, P), int64  (phase score sums)
     zcum : ndarray of shape (n, T + 1), float64  (per trial: sum of c_p over its zero scores in steps 1..t)
@@ -108,7 +109,7 @@ def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, w
     words = np.zeros((T + 1, N), dtype=np.uint64)
     words[0] = np.bitwise_or.reduce(batch.state0.astype(np.uint64).T * lanes, axis=1)
     words[1:] = np.bitwise_or.reduce(r_states.astype(np.uint64).transpose(1, 2, 0) * lanes, axis=2)
-    pose = np.zeros((n, T + 2, 3))
+    pose = np.zeros((n, T + 2, 5))
     pose[:, 1 : T + 1] = r_pose
     pose[:, T + 1] = r_final
     score = np.zeros((n, T + 1), dtype=np.uint8)
@@ -126,7 +127,7 @@ def new_scratch(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
 @numba.njit(cache=True, nogil=True)
 def _resim(
     node, row, regs, kdeg, masks, free, is_input, sound_node, light_nodes, code, left_node, right_node,
-    claps, nclaps, pstep, pangle, coef, soff, wfac, noisy, T, speed, dt, L, lo, hi, lx, ly,
+    claps, nclaps, pstep, pangle, coef, soff, wfac, noisy, T, speed, dt, L, lo, hi, lx, ly, pivots,
     ref_words, ref_pose, ref_score, ref_sums, zcum,
     s_words, s_pose, s_score, s_active, use_bound, bound_total,
 ):  # pragma: no cover - compiled
@@ -171,6 +172,8 @@ def _resim(
     xs = np.zeros(n)
     ys = np.zeros(n)
     ths = np.zeros(n)
+    cs = np.zeros(n)
+    sn = np.zeros(n)
     ph = np.zeros(n, dtype=np.int64)
     active = np.uint64(0)
     # lower bound of the sum of the candidate's errors: its zeros up to each lane's frontier
@@ -199,7 +202,11 @@ def _resim(
                 a ^= bit
                 if pstep[j] == t:
                     ths[j] = _turn(ths[j], pangle[j])
-                if (diff & bit) == 0 and xs[j] == ref_pose[j, t, 0] and ys[j] == ref_pose[j, t, 1] and ths[j] == ref_pose[j, t, 2]:
+                    cs[j], sn[j] = _heading(ths[j])
+                if (
+                    (diff & bit) == 0 and xs[j] == ref_pose[j, t, 0] and ys[j] == ref_pose[j, t, 1] and ths[j] == ref_pose[j, t, 2]
+                    and cs[j] == ref_pose[j, t, 3] and sn[j] == ref_pose[j, t, 4]
+                ):
                     active &= ~bit
                     # merged: identical to the stored trajectory until its next read of the entry
                     nxt = T + 1
@@ -221,6 +228,8 @@ def _resim(
                     xs[j] = ref_pose[j, t, 0]
                     ys[j] = ref_pose[j, t, 1]
                     ths[j] = ref_pose[j, t, 2]
+                    cs[j] = ref_pose[j, t, 3]
+                    sn[j] = ref_pose[j, t, 4]
             active |= join
         if active == 0:
             continue
@@ -238,7 +247,7 @@ def _resim(
                 while ph[j] < nclaps[j] and claps[j, ph[j]] < t:
                     ph[j] += 1
                 snd = ph[j] < nclaps[j] and claps[j, ph[j]] == t
-                sec = _sector(xs[j], ys[j], ths[j], lx, ly)
+                sec = _sector(xs[j], ys[j], cs[j], sn[j], lx, ly)
                 if noisy:
                     sec = _sense(sec, soff[j, t - 1])
                 if snd:
@@ -249,6 +258,8 @@ def _resim(
                 s_pose[j, t, 0] = xs[j]
                 s_pose[j, t, 1] = ys[j]
                 s_pose[j, t, 2] = ths[j]
+                s_pose[j, t, 3] = cs[j]
+                s_pose[j, t, 4] = sn[j]
         # synchronous update (all lanes; only the active ones matter)
         _update(words, new, regs, kdeg, masks, free, buf)
         for i in range(N):
@@ -269,7 +280,7 @@ def _resim(
                 if (wr >> sh) & one:
                     vr = speed * wfac[j, t - 1, 1] if noisy else speed
                 before = _dist2(xs[j], ys[j], lx, ly)
-                xs[j], ys[j], ths[j] = _move(xs[j], ys[j], ths[j], vl, vr, dt, L, lo, hi)
+                xs[j], ys[j], ths[j], cs[j], sn[j] = _drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, dt, L, lo, hi, noisy, pivots)
                 after = _dist2(xs[j], ys[j], lx, ly)
                 p = ph[j]
                 sc = (after < before) if p % 2 == 0 else (after > before)
@@ -286,6 +297,8 @@ def _resim(
                     s_pose[j, T + 1, 0] = xs[j]
                     s_pose[j, T + 1, 1] = ys[j]
                     s_pose[j, T + 1, 2] = ths[j]
+                    s_pose[j, T + 1, 3] = cs[j]
+                    s_pose[j, T + 1, 4] = sn[j]
         if use_bound and lb > bound_total:
             return sums, affected, True, simulated, first_read, last_active
     return sums, affected, False, simulated, first_read, last_active
@@ -305,10 +318,10 @@ def _commit(first, last, T, s_words, s_pose, s_score, s_active, ref_words, ref_p
         for j in range(n):
             if (a >> np.uint64(j)) & one:
                 ref_score[j, t] = s_score[j, t]
-                for c in range(3):
+                for c in range(5):
                     ref_pose[j, t, c] = s_pose[j, t, c]
                 if t == T:
-                    for c in range(3):
+                    for c in range(5):
                         ref_pose[j, T + 1, c] = s_pose[j, T + 1, c]
         s_active[t] = 0
 
@@ -320,7 +333,7 @@ def _args(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: World
         kn.regs, kn.k, masks, kn.free, is_input, coupling.sound, np.array(coupling.light, dtype=np.int64), coupling.code_table,
         coupling.left, coupling.right, batch.claps, batch.n_claps, batch.perturb_step, batch.perturb_angle, batch.coef,
         batch.sector_offset, batch.wheel_factor, world.noisy, batch.steps, world.speed, world.dt, world.wheel_base,
-        world.lo, world.hi, world.light_x, world.light_y,
+        world.lo, world.hi, world.light_x, world.light_y, pivot_table(world),
     )
 
 

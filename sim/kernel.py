@@ -33,9 +33,11 @@ from sim.world import WorldConfig
 
 __all__ = ["simulate", "evaluate", "Evaluation", "KernelNetwork", "kernel_network", "warm_up"]
 
-_move = numba.njit(inline="always")(_world.move)
+_move_cs = numba.njit(inline="always")(_world.move_cs)
+_pivot = numba.njit(inline="always")(_world.pivot_constants)
+_heading = numba.njit(inline="always")(_world.heading_vector)
 _turn = numba.njit(inline="always")(_world.turn)
-_sector = numba.njit(inline="always")(_world.light_sector)
+_sector = numba.njit(inline="always")(_world.sector_cs)
 _sense = numba.njit(inline="always")(_world.sense_sector)
 _dist2 = numba.njit(inline="always")(_world.distance2)
 
@@ -99,6 +101,24 @@ class Evaluation:
         return float(np.mean(self.errors)) if self.errors is not None else float("inf")
 
 
+def pivot_table(world: WorldConfig) -> np.ndarray:
+    """The pivot constants of the two noiseless pivots: row 0 left wheel stopped, row 1 right wheel stopped."""
+    return np.array([_world.pivot_constants(0.0, world.speed, world.dt, world.wheel_base),
+                     _world.pivot_constants(world.speed, 0.0, world.dt, world.wheel_base)])
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _drive(x, y, th, c, s, vl, vr, dt, L, lo, hi, noisy, pivots):  # pragma: no cover - compiled
+    """One move with the pivot constants looked up (noiseless) or computed (noisy), as the reference does."""
+    if vl == vr:
+        return _move_cs(x, y, th, c, s, vl, vr, dt, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, lo, hi)
+    if noisy:
+        a, chord, ch, sh, ca, sa = _pivot(vl, vr, dt, L)
+        return _move_cs(x, y, th, c, s, vl, vr, dt, a, chord, ch, sh, ca, sa, lo, hi)
+    k = 0 if vl == 0.0 else 1
+    return _move_cs(x, y, th, c, s, vl, vr, dt, pivots[k, 0], pivots[k, 1], pivots[k, 2], pivots[k, 3], pivots[k, 4], pivots[k, 5], lo, hi)
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
 def _update(words, new, regs, kdeg, masks, free, buf):  # pragma: no cover - compiled
     """One synchronous update of bit-sliced ``words`` into ``new`` (inputs copied, free nodes updated).
@@ -139,7 +159,7 @@ def _update(words, new, regs, kdeg, masks, free, buf):  # pragma: no cover - com
 def _run(
     regs, kdeg, tabs, free, sound_node, light_nodes, code, left_node, right_node,
     x0, y0, th0, state0, claps, nclaps, pstep, pangle, coef, soff, wfac, noisy,
-    T, speed, dt, L, lo, hi, lx, ly,
+    T, speed, dt, L, lo, hi, lx, ly, pivots,
     record, r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final,
     sel, track, reads, use_bound, lb_start, bound_total,
 ):  # pragma: no cover - compiled
@@ -161,6 +181,8 @@ def _run(
     xs = np.zeros(64)
     ys = np.zeros(64)
     ths = np.zeros(64)
+    cs = np.zeros(64)
+    sn = np.zeros(64)
     ph = np.zeros(64, dtype=np.int64)
     one = np.uint64(1)
     lb = lb_start
@@ -180,6 +202,7 @@ def _run(
             xs[j] = x0[g]
             ys[j] = y0[g]
             ths[j] = th0[g]
+            cs[j], sn[j] = _heading(ths[j])
             ph[j] = 0
         if track:
             acc[:, :] = 0
@@ -192,10 +215,11 @@ def _run(
                 g = sel[c0 + j]
                 if pstep[g] == t:
                     ths[j] = _turn(ths[j], pangle[g])
+                    cs[j], sn[j] = _heading(ths[j])
                 while ph[j] < nclaps[g] and claps[g, ph[j]] < t:
                     ph[j] += 1
                 snd = ph[j] < nclaps[g] and claps[g, ph[j]] == t
-                sec = _sector(xs[j], ys[j], ths[j], lx, ly)
+                sec = _sector(xs[j], ys[j], cs[j], sn[j], lx, ly)
                 if noisy:
                     sec = _sense(sec, soff[g, t - 1])
                 bit = one << np.uint64(j)
@@ -208,6 +232,8 @@ def _run(
                     r_pose[g, t - 1, 0] = xs[j]
                     r_pose[g, t - 1, 1] = ys[j]
                     r_pose[g, t - 1, 2] = ths[j]
+                    r_pose[g, t - 1, 3] = cs[j]
+                    r_pose[g, t - 1, 4] = sn[j]
                     r_sector[g, t - 1] = sec
                     r_sound[g, t - 1] = 1 if snd else 0
             # 2. synchronous update of the free nodes from the clamped state
@@ -244,7 +270,7 @@ def _run(
                 if rgt:
                     vr = speed * wfac[g, t - 1, 1] if noisy else speed
                 before = _dist2(xs[j], ys[j], lx, ly)
-                xs[j], ys[j], ths[j] = _move(xs[j], ys[j], ths[j], vl, vr, dt, L, lo, hi)
+                xs[j], ys[j], ths[j], cs[j], sn[j] = _drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, dt, L, lo, hi, noisy, pivots)
                 after = _dist2(xs[j], ys[j], lx, ly)
                 if ph[j] % 2 == 0:
                     s = after < before
@@ -279,6 +305,8 @@ def _run(
                 r_final[g, 0] = xs[j]
                 r_final[g, 1] = ys[j]
                 r_final[g, 2] = ths[j]
+                r_final[g, 3] = cs[j]
+                r_final[g, 4] = sn[j]
     return sums, simulated, rejected
 
 
@@ -289,9 +317,9 @@ def _call(
     n, T, N = batch.n, batch.steps, kn.n
     shape = (n, T) if record else (0, 0)
     r_states = np.zeros((n, T, N) if record else (0, 0, 0), dtype=np.uint8)
-    r_pose = np.zeros((n, T, 3) if record else (0, 0, 0))
+    r_pose = np.zeros((n, T, 5) if record else (0, 0, 0))  # x, y, theta, cos theta, sin theta
     r_sector, r_sound, r_left, r_right, r_score = (np.zeros(shape, dtype=np.uint8) for _ in range(5))
-    r_final = np.zeros((n, 3) if record else (0, 3))
+    r_final = np.zeros((n, 5) if record else (0, 5))
     reads = np.zeros((n, *kn.tables.shape) if track else (0, 0, 0), dtype=np.bool_)
     sel = np.arange(n, dtype=np.int64) if trials is None else np.asarray(trials, dtype=np.int64)
     sums, simulated, rejected = _run(
@@ -299,7 +327,7 @@ def _call(
         coupling.left, coupling.right,
         batch.x, batch.y, batch.heading, batch.state0, batch.claps, batch.n_claps, batch.perturb_step, batch.perturb_angle,
         batch.coef, batch.sector_offset, batch.wheel_factor, world.noisy,
-        T, world.speed, world.dt, world.wheel_base, world.lo, world.hi, world.light_x, world.light_y,
+        T, world.speed, world.dt, world.wheel_base, world.lo, world.hi, world.light_x, world.light_y, pivot_table(world),
         record, r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final,
         sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n,
     )
@@ -323,7 +351,7 @@ def simulate(
     sums, _, _, _, rec = _call(kn, batch, coupling, world, record=True, track=False, bound=None)
     errors = errors_from_sums(sums, batch.coef)
     r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final = rec
-    return Trace(r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final, errors)
+    return Trace(r_states, np.ascontiguousarray(r_pose[..., :3]), r_sector, r_sound, r_left, r_right, r_score, np.ascontiguousarray(r_final[:, :3]), errors)
 
 
 def evaluate(

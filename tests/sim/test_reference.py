@@ -17,7 +17,7 @@ from sim.reference import run_reference
 from sim.scoring import trial_error
 from sim.task import TaskConfig
 from sim.trials import TrialSpec, make_trials, noise_arrays
-from sim.world import WorldConfig, distance2, light_sector, move, sense_sector, turn
+from sim.world import WorldConfig, distance2, heading_vector, light_sector, move_cs, pivot_constants, sector_cs, sense_sector, turn
 
 RUNNERS = {"reference": run_reference, "kernel": simulate}
 
@@ -30,12 +30,14 @@ def replay(net, specs, coupling, world, task, tr):
         off, fac = noise_arrays(spec.noise_seed, T, world)
         prev = np.array(spec.state0, dtype=bool)
         x, y, th = spec.x, spec.y, spec.heading
+        c, s = heading_vector(th)  # the heading vector both runners carry beside theta
         for t in range(1, T + 1):
             i = t - 1
             if t == spec.perturb_step:
                 th = turn(th, spec.perturb_angle)  # the perturbation turns the heading at the start of its step
+                c, s = heading_vector(th)
             assert tuple(tr.pose[j, i]) == (x, y, th), (j, t)
-            sector = sense_sector(light_sector(x, y, th, world.light_x, world.light_y), int(off[i]))
+            sector = sense_sector(sector_cs(x, y, c, s, world.light_x, world.light_y), int(off[i]))
             assert tr.sector[j, i] == sector, (j, t)
             assert tr.sound[j, i] == int(t in spec.claps), (j, t)
             word = coupling.word(int(tr.sound[j, i]), int(tr.sector[j, i]))
@@ -45,7 +47,9 @@ def replay(net, specs, coupling, world, task, tr):
             vl = world.speed * fac[i, 0] if tr.left[j, i] else 0.0
             vr = world.speed * fac[i, 1] if tr.right[j, i] else 0.0
             before = distance2(x, y, world.light_x, world.light_y)
-            x, y, th = move(x, y, th, vl, vr, world.dt, world.wheel_base, world.lo, world.hi)
+            pc = pivot_constants(vl, vr, world.dt, world.wheel_base) if vl != vr else (0.0, 0.0, 1.0, 0.0, 1.0, 0.0)
+            x, y, th, c, s = move_cs(x, y, th, c, s, vl, vr, world.dt, *pc, world.lo, world.hi)
+            assert abs(c - math.cos(th)) < 1e-9 and abs(s - math.sin(th)) < 1e-9  # the carried vector stays the heading's
             after = distance2(x, y, world.light_x, world.light_y)
             phase = sum(c < t for c in spec.claps)
             assert tr.score[j, i] == (int(after < before) if phase % 2 == 0 else int(after > before)), (j, t)
