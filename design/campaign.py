@@ -130,7 +130,14 @@ def run_campaign(
     failed: dict[int, str] = {}
     if todo and workers == 0 and not scheduler:
         for i in todo:
-            res = _run_one(cfg, seeds[i], str(out / "runs" / f"run_{i:03d}"), i, record)
+            try:
+                res = _run_one(cfg, seeds[i], str(out / "runs" / f"run_{i:03d}"), i, record)
+            except (KeyboardInterrupt, BNRoboticsError):
+                raise
+            except Exception as exc:  # as on Dask: report the run as failed, keep the others
+                failed[i] = f"{type(exc).__name__}: {exc}"
+                log.error("run %d failed: %s", i, failed[i])
+                res = None
             if progress:
                 progress(i, res)
     elif todo:

@@ -24,7 +24,7 @@ import numpy as np
 
 from logs.errors import ParameterError
 from sim.coupling import Coupling
-from sim.kernel import _FULL, BOUND_MARGIN, KernelNetwork, _call, _dist2, _drive, _heading, _sector, _sense, _turn, _update, pivot_table
+from sim.kernel import _FULL, BOUND_MARGIN, KernelNetwork, _call, _dist2, _drive, _heading, _sector, _sense, _turn, _update, interruptible, pivot_table
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
 
@@ -354,8 +354,8 @@ def resimulate(
     """
     s_words, s_pose, s_score, s_active = scratch
     s_active[:] = 0
-    sums, affected, rejected, simulated, first, last = _resim(
-        node, row, *_args(kn, batch, coupling, world, masks), ref.words, ref.pose, ref.score, ref.sums, ref.zcum,
+    sums, affected, rejected, simulated, first, last = interruptible(
+        _resim, node, row, *_args(kn, batch, coupling, world, masks), ref.words, ref.pose, ref.score, ref.sums, ref.zcum,
         s_words, s_pose, s_score, s_active, bound is not None, 0.0 if bound is None else (bound + BOUND_MARGIN) * batch.n,
     )
     return Resimulation(sums, int(affected), bool(rejected), int(simulated), int(first), int(last))

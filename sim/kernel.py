@@ -101,6 +101,20 @@ class Evaluation:
         return float(np.mean(self.errors)) if self.errors is not None else float("inf")
 
 
+def interruptible(compiled, *args):
+    """Call a compiled function; a Ctrl-C that arrives inside it comes out as KeyboardInterrupt.
+
+    (numba reports a signal received during a nopython call as ``SystemError: ... returned a result
+    with an exception set`` whose cause is the KeyboardInterrupt.)
+    """
+    try:
+        return compiled(*args)
+    except SystemError as exc:
+        if isinstance(exc.__cause__, KeyboardInterrupt) or isinstance(exc.__context__, KeyboardInterrupt):
+            raise KeyboardInterrupt from None
+        raise
+
+
 def pivot_table(world: WorldConfig) -> np.ndarray:
     """The pivot constants of the two noiseless pivots: row 0 left wheel stopped, row 1 right wheel stopped."""
     return np.array([_world.pivot_constants(0.0, world.speed, world.dt, world.wheel_base),
@@ -322,7 +336,8 @@ def _call(
     r_final = np.zeros((n, 5) if record else (0, 5))
     reads = np.zeros((n, *kn.tables.shape) if track else (0, 0, 0), dtype=np.bool_)
     sel = np.arange(n, dtype=np.int64) if trials is None else np.asarray(trials, dtype=np.int64)
-    sums, simulated, rejected = _run(
+    sums, simulated, rejected = interruptible(
+        _run,
         kn.regs, kn.k, kn.tables, kn.free, coupling.sound, np.array(coupling.light, dtype=np.int64), coupling.code_table,
         coupling.left, coupling.right,
         batch.x, batch.y, batch.heading, batch.state0, batch.claps, batch.n_claps, batch.perturb_step, batch.perturb_angle,

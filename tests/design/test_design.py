@@ -231,3 +231,43 @@ def test_cli_design_and_errors(tmp_path, capsys):
     assert "'alpha'" in capsys.readouterr().err
     assert main(["campaign", "--runs", "1", "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "c")]) == 2
     assert "cannot be reached" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("workers", [0, pytest.param(1, marks=pytest.mark.slow)])
+def test_a_failing_run_is_reported_and_the_others_kept(tmp_path, workers):
+    cfg = tiny()
+    (tmp_path / "runs").mkdir()
+    (tmp_path / "runs" / "run_001").write_text("a file where run 1's directory should be")
+    res = run_campaign(cfg, tmp_path, runs=3, seed=5, workers=workers, record=False)
+    assert sorted(res.failed) == [1] and "run_001" in res.failed[1]
+    assert res.runs["run"].tolist() == [0, 2]
+    assert "1 failed ([1])" in res.summary
+    (tmp_path / "runs" / "run_001").unlink()  # the fault is gone: a second invocation runs only run 1
+    res2 = run_campaign(cfg, tmp_path, runs=3, seed=5, workers=0, record=False)
+    assert res2.runs["run"].tolist() == [0, 1, 2] and not res2.failed
+
+
+@pytest.mark.slow
+def test_ctrl_c_keeps_finished_runs_and_a_second_invocation_resumes(tmp_path):
+    import json
+    import signal
+    import subprocess
+    import sys
+
+    cfg = DesignConfig(schedule=paper_schedule((200, 400), (100, 200)), n_train=4, n_test=2)
+    (tmp_path / "c.json").write_text(json.dumps(cfg.to_dict()))
+    out = tmp_path / "camp"
+    argv = [sys.executable, "-m", "bnanalysis.cli", "campaign", "--config", str(tmp_path / "c.json"), "--runs", "40",
+            "--workers", "0", "--out", str(out)]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (out / "runs" / "run_001" / "result.json").exists():
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
+    done = sorted(p.parent.name for p in out.glob("runs/*/result.json"))
+    assert 2 <= len(done) < 40
+    seen = []
+    run_campaign(cfg, out, runs=len(done) + 1, seed=0, workers=0, progress=lambda i, r: seen.append(i))
+    assert seen == [len(done)]  # only the unfinished run is computed again
