@@ -271,3 +271,13 @@ def test_ctrl_c_keeps_finished_runs_and_a_second_invocation_resumes(tmp_path):
     seen = []
     run_campaign(cfg, out, runs=len(done) + 1, seed=0, workers=0, progress=lambda i, r: seen.append(i))
     assert seen == [len(done)]  # only the unfinished run is computed again
+
+
+def test_shortcuts_with_more_than_64_training_trials():
+    """Above 64 trials the evaluator re-simulates the trials that read the entry (no lock-step word)."""
+    cfg = DesignConfig(schedule=paper_schedule((30, 60), (40, 60)), n_train=70, n_test=0)
+    a = run_descent(cfg, 3)
+    b = run_descent(cfg.replace(shortcuts=False), 3)
+    assert np.array_equal(a.history["current_error"], b.history["current_error"])
+    assert a.network == b.network and a.steps_simulated < b.steps_simulated
+    assert (a.history["status"] == 2).any() or (a.history["status"] == 1).any()
