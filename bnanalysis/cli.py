@@ -204,16 +204,27 @@ def cmd_demo(args) -> int:
     print(f"bnrobot demo: designing a 20-node BN robot ({cfg.total_iterations} iterations of the paper's descent) ...")
     cb = _ProgressCallback(cfg.total_iterations)
     res = design_run(cfg, args.seed, out, callbacks=[cb], overwrite=True)
-    print(f"training error {res['train_error']:.3f}, median test error {res['test_median']:.3f} ({res['seconds']:.1f} s)")
+    for i, (phase, e0, e1) in enumerate(zip(cfg.schedule, res["phase_start_errors"], res["phase_end_errors"])):
+        what = "phototaxis, no clap" if phase.task.n_claps == 0 else "towards the light, away after the clap"
+        print(f"  phase {i + 1} ({phase.iterations} iterations, T={phase.task.steps}, {what}): training error {e0:.3f} -> {e1:.3f}")
+    print(f"final network: median training error {res['train_median']:.3f}, median test error {res['test_median']:.3f} "
+          f"({res['seconds']:.1f} s; a paper-length design is 'bnrobot design', the 30-run campaign 'bnrobot campaign')")
+    from bnanalysis.run_analysis import analyze, load_subject
     from bnanalysis.views import convert
 
-    convert(out / "train.mcap", out / "train.rrd")
+    net, coupling, run = load_subject(out / "train.mcap")
+    an = analyze(net, coupling, out / "analysis", run=run)
+    st = an.reconstruction.steps
+    print(f"landscape: {len(an.landscape.table())} attractors (all 32 input words and the autonomous network); the training run spends "
+          f"{100 * st['on_attractor'].mean():.0f}% of its steps on an attractor ({len(an.reconstruction.changes)} attractor changes)")
+    convert(out / "train.mcap", out / "train.rrd", analysis_dir=out / "analysis")
     convert(out / "design.mcap", out / "design.rrd")
     print(f"files in {out.resolve()}:")
     for name, what in (("network.json", "the designed network (lossless)"), ("network.bnet", "the same for BoolNet/PyBoolNet/mpbn"),
                        ("design.mcap", "the search, one row per iteration"), ("train.mcap", "the network's training trials, every step"),
                        ("test.mcap", "its test trials"), ("train.rrd", "the training trials in rerun: rerun train.rrd"),
-                       ("design.rrd", "the search in rerun"), ("result.json", "errors, seeds, timing")):
+                       ("design.rrd", "the search in rerun"), ("result.json", "errors, seeds, timing"),
+                       ("analysis/", "attractors.csv, transitions.graphml, measures, reconstruction.parquet")):
         print(f"  {name:<13} {what}")
     print("open the .mcap files in Foxglove Studio, or read them with logs.read_run(path)")
     return 0

@@ -91,6 +91,7 @@ def design_run(
         "train_median": float(np.median(res.train_errors)),
         "test_median": float(np.median(test_err)) if test_err.size else None,
         "phase_start_errors": [float(e) for e in res.phase_start_errors],
+        "phase_end_errors": [float(res.history["current_error"][res.history["phase"] == p][-1]) for p in range(len(config.schedule))],
         "iterations": int(res.history.size),
         "accepted": int(res.history["accepted"].sum()),
         "seconds": elapsed,

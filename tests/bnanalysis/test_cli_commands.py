@@ -102,3 +102,14 @@ def test_view_command(tmp_path, net_file, capsys, monkeypatch):
     assert main(["view", str(tmp_path / "bad.mcap")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not an MCAP file" in err[0]
+
+
+def test_demo_writes_and_says_where(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--iterations", "200", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert str(out.resolve()) in text and "phase 1" in text and "phase 2" in text
+    for name in ("network.json", "network.bnet", "design.mcap", "train.mcap", "test.mcap", "train.rrd", "design.rrd",
+                 "result.json", "analysis/attractors.csv", "analysis/reconstruction.parquet"):
+        assert (out / name).is_file(), name
+    assert len(read_run(out / "test.mcap").trials) == 30
