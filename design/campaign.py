@@ -32,7 +32,7 @@ from logs.errors import BNRoboticsError, ParameterError
 from logs.jsonable import json_dumps
 from sim.rng import spawn_seeds
 
-__all__ = ["CampaignResult", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "campaign_tables"]
+__all__ = ["CampaignResult", "SchedulerError", "dask_client", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "campaign_tables"]
 
 log = logging.getLogger(__name__)
 
@@ -65,7 +65,8 @@ def _run_one(config_dict: dict, seed: int, run_dir: str, run_id: int, record: bo
     return design_run(DesignConfig.from_dict(config_dict), seed, run_dir, record=record, run_id=run_id)
 
 
-def _client(scheduler: str | None, workers: int):
+def dask_client(scheduler: str | None, workers: int):
+    """A Dask client: on the scheduler at ``scheduler`` (clear error within seconds if unreachable), else on a new LocalCluster of ``workers`` processes; returns (client, cluster or None)."""
     from dask.distributed import Client, LocalCluster
 
     logging.getLogger("distributed").setLevel(logging.WARNING)  # dask's INFO chatter is not for users
@@ -75,7 +76,7 @@ def _client(scheduler: str | None, workers: int):
             return Client(scheduler, timeout="5s"), None
         except (OSError, TimeoutError) as exc:
             raise SchedulerError(f"The 'scheduler' address {scheduler!r} cannot be reached: {exc}.") from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.WARNING)
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.WARNING)  # ":0": a free port (None does not disable it, dask/distributed#8136)
     return Client(cluster), cluster
 
 
@@ -143,7 +144,7 @@ def run_campaign(
     elif todo:
         from dask.distributed import as_completed
 
-        client, cluster = _client(scheduler, workers)
+        client, cluster = dask_client(scheduler, workers)
         try:
             futures = {
                 client.submit(_run_one, cfg, seeds[i], str(out / "runs" / f"run_{i:03d}"), i, record, key=f"bnrobot-run-{seed}-{i}", retries=1, pure=False): i

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from design.campaign import dask_client
 from design.config import DesignConfig
 from logs.atomic import atomic_write, atomic_write_text
 from logs.errors import ParameterError
@@ -86,21 +87,6 @@ def _walk_task(net_dict: dict, config_dict: dict, kind: str, steps: int, seed: i
         }
     nw = neutral_walk(land, steps, seed, tolerance=tolerance)
     return {"entries": entries, "start_error": start, **nw.to_dict()}
-
-
-def _client(scheduler: str | None, workers: int):
-    from dask.distributed import Client, LocalCluster
-
-    from design.campaign import SchedulerError
-
-    logging.getLogger("distributed").setLevel(logging.WARNING)
-    if scheduler:
-        try:
-            return Client(scheduler, timeout="5s"), None
-        except (OSError, TimeoutError) as exc:
-            raise SchedulerError(f"The 'scheduler' address {scheduler!r} cannot be reached: {exc}.") from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.WARNING)
-    return Client(cluster), cluster
 
 
 def _name_networks(networks) -> list[tuple[str, BooleanNetwork]]:
@@ -217,7 +203,7 @@ def walk_study(
     elif tasks:
         from dask.distributed import as_completed
 
-        client, cluster = _client(scheduler, workers)
+        client, cluster = dask_client(scheduler, workers)
         try:
             futs = {client.submit(_walk_task, *args, key=f"bnrobot-walk-{seed}-{key}", pure=False, retries=1): (key, path, meta)
                     for key, path, meta, args in tasks}
