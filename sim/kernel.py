@@ -356,13 +356,22 @@ def simulate(
     coupling: Coupling | None = None,
     world: WorldConfig | None = None,
     task: TaskConfig | None = None,
+    update=None,
 ) -> Trace:
-    """Run every trial with the compiled kernel and record everything (same result as :func:`sim.reference.run_reference`)."""
+    """Run every trial with the compiled kernel and record everything (same result as :func:`sim.reference.run_reference`).
+
+    ``update`` (a :class:`sim.update.UpdateScheme`, default synchronous) applies to a list of specs;
+    a :class:`TrialBatch` carries its own (``batch.draws``).
+    """
     coupling = coupling or Coupling()
     world = world or WorldConfig()
     task = task or TaskConfig()
-    batch = specs if isinstance(specs, TrialBatch) else batch_of(specs, task.steps, world, task.alpha, net.n)
+    batch = specs if isinstance(specs, TrialBatch) else batch_of(specs, task.steps, world, task.alpha, net.n, update=update)
     kn = kernel_network(net, coupling)
+    if batch.draws is not None:  # asynchronous or noisy update: the per-trial kernel
+        from sim.update_kernel import simulate_batch
+
+        return simulate_batch(kn, batch, coupling, world)
     sums, _, _, _, rec = _call(kn, batch, coupling, world, record=True, track=False, bound=None)
     errors = errors_from_sums(sums, batch.coef)
     r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final = rec
@@ -398,7 +407,13 @@ def evaluate(
     known_lb : float, default=0.0
         With ``bound`` and ``trials``: the sum of the errors of the trials not simulated, so the
         bound covers the whole batch.
+
+    A batch with update draws (``batch.draws``, see :mod:`sim.update`) runs in :mod:`sim.update_kernel`.
     """
+    if batch.draws is not None:
+        from sim.update_kernel import evaluate_batch
+
+        return evaluate_batch(kn, batch, coupling, world, track_reads=track_reads, bound=bound, trials=trials, known_lb=known_lb)
     sums, simulated, rejected, reads, _ = _call(
         kn, batch, coupling, world, record=False, track=track_reads, bound=bound, trials=trials, known_lb=known_lb
     )

@@ -20,6 +20,7 @@ from sim.scoring import errors_from_sums, phase_coefficients, phase_of_steps
 from sim.task import TaskConfig
 from sim.trace import Trace
 from sim.trials import TrialSpec
+from sim.update import UpdateScheme, scheme_step, trial_draws
 from sim.world import WorldConfig
 
 __all__ = ["run_reference"]
@@ -32,8 +33,12 @@ def run_reference(
     coupling: Coupling | None = None,
     world: WorldConfig | None = None,
     task: TaskConfig | None = None,
+    update: UpdateScheme | None = None,
 ) -> Trace:
-    """Run every trial of ``specs`` with the readable reference and return the full :class:`Trace`."""
+    """Run every trial of ``specs`` with the readable reference and return the full :class:`Trace`.
+
+    ``update`` (default synchronous) is the network's update scheme in each control step (:mod:`sim.update`).
+    """
     coupling = coupling or Coupling()
     world = world or WorldConfig()
     task = task or TaskConfig()
@@ -52,11 +57,12 @@ def run_reference(
     for j, spec in enumerate(specs):
         obs, _ = env.reset(options={"spec": spec})
         state = np.array(spec.state0, dtype=bool)
+        draws = None if update is None or update.is_default else trial_draws(spec.noise_seed, T, N, update)
         for t in range(T):
             pose[j, t] = env.pose
             word = coupling.word(obs["sound"], obs["sector"])
             clamped = dict(zip(coupling.input_nodes, word))
-            state = net.step(state, clamped)
+            state = net.step(state, clamped) if draws is None else scheme_step(net, state, clamped, draws, t)
             action = (int(state[coupling.left]), int(state[coupling.right]))
             states[j, t] = state
             sector[j, t], sound[j, t] = obs["sector"], obs["sound"]

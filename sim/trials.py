@@ -20,6 +20,7 @@ import numpy as np
 from logs.errors import ParameterError
 from sim.scoring import phase_coefficients
 from sim.task import TaskConfig
+from sim.update import UpdateDraws, UpdateScheme, batch_draws
 from sim.world import WorldConfig
 
 __all__ = ["TrialSpec", "TrialBatch", "make_trials", "noise_arrays", "batch_of"]
@@ -148,6 +149,7 @@ class TrialBatch:
     sector_offset: np.ndarray  # (n, T) int64, or (n, 0) without noise
     wheel_factor: np.ndarray  # (n, T, 2) float64, or (n, 0, 2) without noise
     steps: int
+    draws: UpdateDraws | None = None  # the update scheme's draws (sim.update); None = synchronous, deterministic
 
     @property
     def n(self) -> int:
@@ -155,8 +157,15 @@ class TrialBatch:
         return self.x.size
 
 
-def batch_of(specs: Sequence[TrialSpec], steps: int, world: WorldConfig, alpha: float = 0.5, n_nodes: int | None = None) -> TrialBatch:
-    """Pack specs into a :class:`TrialBatch` for ``steps`` steps (a clap or perturbation beyond T is an error)."""
+def batch_of(
+    specs: Sequence[TrialSpec], steps: int, world: WorldConfig, alpha: float = 0.5, n_nodes: int | None = None,
+    update: UpdateScheme | None = None,
+) -> TrialBatch:
+    """Pack specs into a :class:`TrialBatch` for ``steps`` steps (a clap or perturbation beyond T is an error).
+
+    With an ``update`` scheme other than the synchronous default the batch also carries its draws
+    (:func:`sim.update.batch_draws`), and the kernel runs it with :mod:`sim.update_kernel`.
+    """
     if len(specs) < 1:
         raise ParameterError("The 'specs' parameter must hold at least 1 trial; got 0.")
     nn = len(specs[0].state0) if n_nodes is None else n_nodes
@@ -189,4 +198,5 @@ def batch_of(specs: Sequence[TrialSpec], steps: int, world: WorldConfig, alpha: 
         sector_offset=sector_offset,
         wheel_factor=wheel_factor,
         steps=int(steps),
+        draws=None if update is None or update.is_default else batch_draws([s.noise_seed for s in specs], steps, nn, update),
     )
