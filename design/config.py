@@ -16,6 +16,7 @@ from pathlib import Path
 from logs.errors import ParameterError, check_range
 from sim.coupling import Coupling
 from sim.task import TaskConfig
+from sim.update import UpdateScheme
 from sim.world import WorldConfig
 
 __all__ = ["Phase", "DesignConfig", "paper_schedule", "load_config"]
@@ -70,6 +71,8 @@ class DesignConfig:
     """Physics and noise."""
     coupling: Coupling = field(default_factory=Coupling)
     """Sensor/actuator coupling."""
+    update: UpdateScheme = field(default_factory=UpdateScheme)
+    """The network's update scheme in the robot loop (sim.update). Paper: synchronous, deterministic."""
     shortcuts: bool = True
     """Use the exact shortcuts (skip flips of unread entries, early rejection); results are identical."""
     method: str = "descent"
@@ -149,6 +152,8 @@ class DesignConfig:
             d["world"] = WorldConfig.from_dict(d["world"])
         if "coupling" in d:
             d["coupling"] = Coupling.from_dict(d["coupling"])
+        if "update" in d:
+            d["update"] = UpdateScheme.parse(d["update"]) if isinstance(d["update"], str) else UpdateScheme.from_dict(d["update"])
         try:
             return cls(**d)
         except TypeError as exc:

@@ -171,7 +171,7 @@ def run_descent(
     method = config.method
     best_tables, best_regs, best_error, stale = ev.kn.tables.copy(), ev.kn.regs.copy(), np.inf, 0
     for pi, phase in enumerate(config.schedule):
-        batch = batch_of(sets[pi].train, phase.task.steps, config.world, phase.task.alpha, n)
+        batch = batch_of(sets[pi].train, phase.task.steps, config.world, phase.task.alpha, n, update=config.update)
         starts.append(ev.set_batch(batch))
         best_tables, best_regs, best_error, stale = ev.kn.tables.copy(), ev.kn.regs.copy(), ev.error, 0
         for cb in callbacks:
@@ -220,6 +220,8 @@ def run_descent(
         names=net0.names, inputs=net0.inputs, outputs=net0.outputs, metadata=dict(net0.metadata),
     )
     final.metadata.update({"seed": int(seed), "origin": f"bnrobotics {method} ({config.move})", "train_error": ev.error})
+    if not config.update.is_default:
+        final.metadata["update"] = config.update.to_dict()
     result = DescentResult(
         network=final,
         initial_network=net0,

@@ -87,7 +87,8 @@ class FlipEvaluator:
         """Switch to a new training batch (a phase change) and re-evaluate the current network."""
         self.batch = batch
         self._ref = None
-        if self.shortcuts and batch.n <= inc.MAX_TRIALS:
+        # the incremental re-simulation is bit-sliced (synchronous, deterministic update only)
+        if self.shortcuts and batch.n <= inc.MAX_TRIALS and batch.draws is None:
             self._reference()
             self.trial_errors = errors_from_sums(self._ref.sums, batch.coef)
             self.error = float(np.mean(self.trial_errors))

@@ -94,15 +94,17 @@ def trial_errors(
     task: TaskConfig,
     coupling: Coupling | None = None,
     world: WorldConfig | None = None,
+    update=None,
 ) -> np.ndarray:
-    """Error E of every trial, float64 array of shape (n,), computed with the kernel."""
+    """Error E of every trial, float64 array of shape (n,), computed with the kernel (``update``: a
+    :class:`sim.update.UpdateScheme` for a list of specs; a batch carries its own)."""
     coupling = coupling or Coupling()
     world = world or WorldConfig()
     kn = net if isinstance(net, KernelNetwork) else kernel_network(net, coupling)
-    batch = specs if isinstance(specs, TrialBatch) else batch_of(specs, task.steps, world, task.alpha, kn.n)
+    batch = specs if isinstance(specs, TrialBatch) else batch_of(specs, task.steps, world, task.alpha, kn.n, update=update)
     return evaluate(kn, batch, coupling, world).errors
 
 
-def mean_error(net, specs, *, task: TaskConfig, coupling: Coupling | None = None, world: WorldConfig | None = None) -> float:
+def mean_error(net, specs, *, task: TaskConfig, coupling: Coupling | None = None, world: WorldConfig | None = None, update=None) -> float:
     """The objective: mean E over ``specs``."""
-    return float(np.mean(trial_errors(net, specs, task=task, coupling=coupling, world=world)))
+    return float(np.mean(trial_errors(net, specs, task=task, coupling=coupling, world=world, update=update)))

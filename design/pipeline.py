@@ -66,7 +66,7 @@ def design_run(
     final_sets = sets[-1]
     task = config.test_task
     test_err = (
-        trial_errors(res.network, final_sets.test, task=task, coupling=config.coupling, world=config.world)
+        trial_errors(res.network, final_sets.test, task=task, coupling=config.coupling, world=config.world, update=config.update)
         if final_sets.test
         else np.zeros(0)
     )
@@ -77,10 +77,11 @@ def design_run(
     if record:
         meta = {"design_seed": int(seed), "run": run_id, "set": "train"}
         record_run(res.network, final_sets.train, out / "train.mcap", coupling=config.coupling, world=config.world,
-                   task=task, seed=config.set_seed, extra_meta=meta, overwrite=True)
+                   task=task, seed=config.set_seed, extra_meta=meta, overwrite=True, update=config.update)
         if final_sets.test:
             record_run(res.network, final_sets.test, out / "test.mcap", coupling=config.coupling, world=config.world,
-                       task=task, seed=config.set_seed, extra_meta={**meta, "set": "test"}, overwrite=True)
+                       task=task, seed=config.set_seed, extra_meta={**meta, "set": "test"}, overwrite=True,
+                       update=config.update)
     result = {
         "run": run_id,
         "seed": int(seed),

@@ -23,9 +23,10 @@ from sim.network_io import network_from_dict, network_to_dict
 from sim.task import TaskConfig
 from sim.trace import Trace
 from sim.trials import TrialSpec
+from sim.update import UpdateScheme
 from sim.world import WorldConfig
 
-__all__ = ["record_run", "trial_summary", "config_from_meta", "rerun_recording"]
+__all__ = ["record_run", "trial_summary", "config_from_meta", "update_from_meta", "rerun_recording"]
 
 
 def trial_summary(trace: Trace, specs: Sequence[TrialSpec]) -> list[dict[str, Any]]:
@@ -53,6 +54,7 @@ def record_run(
     overwrite: bool = False,
     progress: Callable[[int], None] | None = None,
     trials_per_block: int = 16,
+    update: UpdateScheme | None = None,
 ) -> tuple[Path, list[dict[str, Any]]]:
     """Simulate ``specs`` with the kernel and record every step to ``path``.
 
@@ -73,6 +75,7 @@ def record_run(
         "world": world.to_dict(),
         "task": task.to_dict(),
         "coupling": coupling.to_dict(),
+        "update": (update or UpdateScheme()).to_dict(),
         "n_trials": len(specs),
         "steps": task.steps,
         "specs": [s.to_dict() for s in specs],
@@ -85,7 +88,7 @@ def record_run(
     ) as w:
         for b0 in range(0, len(specs), trials_per_block):
             chunk = list(specs[b0 : b0 + trials_per_block])
-            tr = simulate(net, chunk, coupling=coupling, world=world, task=task)
+            tr = simulate(net, chunk, coupling=coupling, world=world, task=task, update=update)
             ids = np.arange(b0, b0 + len(chunk))
             w.write_steps(step_rows(tr.states, tr.pose, tr.sector, tr.sound, tr.left, tr.right, tr.score, trials=ids))
             for j, (spec, row) in enumerate(zip(chunk, trial_summary(tr, chunk))):
@@ -124,9 +127,14 @@ def config_from_meta(meta: dict) -> tuple[WorldConfig, TaskConfig, Coupling, lis
     )
 
 
+def update_from_meta(meta: dict) -> UpdateScheme:
+    """The update scheme stored in a recording's ``/meta`` (synchronous when absent: older recordings)."""
+    return UpdateScheme.from_dict(meta.get("update"))
+
+
 def rerun_recording(path: str | os.PathLike) -> tuple[BooleanNetwork, Trace]:
     """Re-simulate a recording from what it stores (network, configuration, specs)."""
     run = read_run(path)
     net = network_from_dict(run.network)
     world, task, coupling, specs = config_from_meta(run.meta)
-    return net, simulate(net, specs, coupling=coupling, world=world, task=task)
+    return net, simulate(net, specs, coupling=coupling, world=world, task=task, update=update_from_meta(run.meta))

@@ -1,0 +1,189 @@
+"""Robots under other update schemes: design under each scheme, test every network under every scheme.
+
+The paper updates its network synchronously and names "different update schemes for BNs" as future
+work.  :func:`compare_schemes` runs one campaign per scheme of :mod:`sim.update` into
+``OUT/<scheme>/`` (:func:`design.campaign.run_campaign`), every campaign with the same schedule, method
+and campaign seed, so run ``i`` of every scheme starts from the same random network.  :func:`cross_test`
+then evaluates every final network on its design's training and test trials under *every* scheme (a
+network designed synchronously and run asynchronously, and so on), and :func:`scheme_table` counts the
+successes per (design scheme, test scheme) with exact Clopper-Pearson intervals and compares each
+design scheme with the synchronous one by Fisher's exact test (scipy).
+
+A network is *successful under a scheme* when its median training and test errors under that scheme
+are both below :data:`design.campaign.SUCCESS_ERROR` (the campaign's criterion); on the diagonal
+(tested as designed) this is the campaign's own success flag.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from design.campaign import GOOD_ERROR, PHOTOTAXIS_BAND, SUCCESS_ERROR, run_campaign
+from design.config import DesignConfig, paper_schedule
+from design.objective import trial_errors
+from design.pipeline import design_sets, load_result
+from logs.atomic import atomic_write, atomic_write_text
+from logs.errors import ParameterError
+from sim.network_io import load_network
+from sim.update import UpdateScheme
+
+__all__ = ["DEFAULT_SCHEMES", "SchemeComparison", "compare_schemes", "cross_test", "scheme_table", "scheme_dir", "clopper_pearson"]
+
+DEFAULT_SCHEMES: tuple[str, ...] = ("synchronous", "random-order", "random-node", "count:5", "noisy:0.01")
+"""The schemes compared by default (command-line forms of :meth:`sim.update.UpdateScheme.parse`)."""
+
+
+def scheme_dir(scheme: UpdateScheme | str) -> str:
+    """Directory name of a scheme's campaign: ``synchronous``, ``random-order``, ``count_5``, ``synchronous_flip_0.01``."""
+    s = UpdateScheme.parse(scheme) if isinstance(scheme, str) else scheme
+    return str(s).replace("+", "_").replace(":", "_")
+
+
+def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """Exact (Clopper-Pearson) interval of a binomial proportion ``k / n`` (scipy's ``binomtest``)."""
+    from scipy.stats import binomtest
+
+    if n == 0:
+        return (float("nan"), float("nan"))
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=level, method="exact")
+    return float(ci.low), float(ci.high)
+
+
+@dataclass
+class SchemeComparison:
+    """The tables of :func:`compare_schemes`."""
+
+    cross: pd.DataFrame
+    table: pd.DataFrame
+    out: Path
+
+    def markdown(self) -> str:
+        """The summary table as Markdown."""
+        t = self.table
+        cols = ["designed under", "tested under", "runs", "successful", "rate", "95 % CI (exact)", "median test E < 0.11",
+                "phototaxis only", "median of median test E", "Fisher p vs synchronous design"]
+        lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+        for _, r in t.iterrows():
+            p = "–" if np.isnan(r["fisher_p"]) else (f"{r['fisher_p']:.3f}" if r["fisher_p"] >= 0.001 else "< 0.001")
+            lines.append(
+                f"| {r['design']} | {r['test']} | {r['runs']} | {r['successful']} | {r['rate']:.2f} | "
+                f"[{r['ci_low']:.2f}, {r['ci_high']:.2f}] | {r['good']} | {r['phototaxis_only']} | {r['median_test']:.3f} | {p} |"
+            )
+        return "\n".join(lines)
+
+
+def _schemes(schemes: Sequence[UpdateScheme | str]) -> list[UpdateScheme]:
+    out = [UpdateScheme.parse(s) if isinstance(s, str) else s for s in schemes]
+    if not out:
+        raise ParameterError("The 'schemes' parameter must name at least one update scheme; got none.")
+    if len({str(s) for s in out}) != len(out):
+        raise ParameterError(f"The 'schemes' parameter must not repeat a scheme; got {[str(s) for s in out]}.")
+    return out
+
+
+def cross_test(out: str | os.PathLike, schemes: Sequence[UpdateScheme | str], runs: int, *,
+               test_schemes: Sequence[UpdateScheme | str] | None = None) -> pd.DataFrame:
+    """Every finished run of every scheme's campaign in ``out``, evaluated under every test scheme.
+
+    Returns one row per (design scheme, run, test scheme): the median and mean of the training and
+    test errors under the test scheme, and ``success`` / ``good`` / ``phototaxis_only`` as in
+    :func:`design.campaign.campaign_tables`.
+    """
+    out = Path(out)
+    designs = _schemes(schemes)
+    tests = _schemes(test_schemes) if test_schemes is not None else designs
+    rows = []
+    for d in designs:
+        for i in range(runs):
+            run_dir = out / scheme_dir(d) / "runs" / f"run_{i:03d}"
+            res = load_result(run_dir)
+            if res is None:
+                continue
+            cfg = DesignConfig.from_dict(res["config"])
+            net = load_network(run_dir / "network.json")
+            sets = design_sets(cfg)[-1]
+            task = cfg.test_task
+            for ts in tests:
+                kw = dict(task=task, coupling=cfg.coupling, world=cfg.world, update=ts)
+                tr = trial_errors(net, sets.train, **kw)
+                te = trial_errors(net, sets.test, **kw) if sets.test else tr
+                med_test = float(np.median(te))
+                rows.append({
+                    "design": str(d), "run": i, "test": str(ts),
+                    "train_median": float(np.median(tr)), "test_median": med_test, "test_mean": float(np.mean(te)),
+                    "success": bool(np.median(tr) < SUCCESS_ERROR and med_test < SUCCESS_ERROR),
+                    "good": bool(med_test < GOOD_ERROR),
+                    "phototaxis_only": bool(PHOTOTAXIS_BAND[0] <= med_test <= PHOTOTAXIS_BAND[1]),
+                })
+    return pd.DataFrame(rows, columns=["design", "run", "test", "train_median", "test_median", "test_mean", "success", "good", "phototaxis_only"])
+
+
+def scheme_table(cross: pd.DataFrame, *, baseline: str = "synchronous") -> pd.DataFrame:
+    """Per (design scheme, test scheme): runs, successes with an exact 95 % interval, and Fisher's exact
+    test of the success counts against the networks designed under ``baseline`` tested the same way.
+
+    A second comparison, paired, is the diagonal against the off-diagonal: ``kept`` counts the networks
+    successful as designed that stay successful under the test scheme.
+    """
+    from scipy.stats import fisher_exact
+
+    rows = []
+    for (d, t), g in cross.groupby(["design", "test"], sort=False):
+        k, n = int(g["success"].sum()), len(g)
+        lo, hi = clopper_pearson(k, n)
+        base = cross[(cross["design"] == baseline) & (cross["test"] == t)]
+        if d == baseline or base.empty:
+            p = float("nan")
+        else:
+            kb, nb = int(base["success"].sum()), len(base)
+            p = float(fisher_exact([[k, n - k], [kb, nb - kb]]).pvalue)
+        own = cross[(cross["design"] == d) & (cross["test"] == d)].set_index("run")["success"]
+        kept = int((g.set_index("run")["success"] & own.reindex(g["run"]).fillna(False).to_numpy()).sum())
+        rows.append({"design": d, "test": t, "runs": n, "successful": k, "rate": k / n if n else float("nan"),
+                     "ci_low": lo, "ci_high": hi, "good": int(g["good"].sum()), "phototaxis_only": int(g["phototaxis_only"].sum()),
+                     "median_test": float(g["test_median"].median()), "fisher_p": p,
+                     "successful_as_designed": int(own.sum()), "kept": kept})
+    return pd.DataFrame(rows)
+
+
+def compare_schemes(
+    out: str | os.PathLike,
+    schemes: Sequence[UpdateScheme | str] = DEFAULT_SCHEMES,
+    *,
+    runs: int = 8,
+    iterations: tuple[int, int] = (1000, 4000),
+    method: str = "annealing",
+    seed: int = 0,
+    workers: int = 2,
+    config: DesignConfig | None = None,
+    progress: Callable[[str, int, dict | None], None] | None = None,
+) -> SchemeComparison:
+    """Design under each scheme (one campaign each, resumable), cross-test, write the tables.
+
+    Writes ``OUT/<scheme>/`` (the campaigns), ``OUT/cross.csv`` (one row per design scheme, run and test
+    scheme), ``OUT/schemes.csv`` (:func:`scheme_table`) and ``OUT/schemes.md``.
+    """
+    out = Path(out)
+    designs = _schemes(schemes)
+    base = config or DesignConfig(schedule=paper_schedule(tuple(iterations)), method=method)
+    for s in designs:
+        cb = (lambda i, r, _s=str(s): progress(_s, i, r)) if progress else None
+        run_campaign(base.replace(update=s), out / scheme_dir(s), runs=runs, seed=seed, workers=workers, record=False, progress=cb)
+    cross = cross_test(out, designs, runs)
+    table = scheme_table(cross, baseline=str(designs[0]))
+    with atomic_write(out / "cross.csv", "w") as f:
+        cross.to_csv(f, index=False)
+    with atomic_write(out / "schemes.csv", "w") as f:
+        table.to_csv(f, index=False)
+    cmp = SchemeComparison(cross, table, out)
+    atomic_write_text(out / "schemes.md", cmp.markdown() + "\n")
+    atomic_write_text(out / "study.json", json.dumps({"schemes": [str(s) for s in designs], "runs": runs, "seed": seed,
+                                                      "config": base.to_dict()}, indent=1))
+    return cmp
