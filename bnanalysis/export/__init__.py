@@ -1,0 +1,43 @@
+"""Export a designed network with its coupling as a self-contained robot controller.
+
+The paper's best network "was then ported into a real robotic platform" (an e-puck).  ``bnrobot export
+NETWORK --target c|webots|argos --out DIR`` writes a controller that needs nothing of this package:
+the truth tables, the synchronous update, the sensor encoding (light sector -> the 4-bit code of the
+coupling, sound), the wheel commands and the start state.
+
+* :mod:`bnanalysis.export.c` -- C99 core (``bn_controller.h``/``.c``) and a filter program ``main.c``;
+* :mod:`bnanalysis.export.webots` -- a Webots e-puck controller wrapping the C core;
+* :mod:`bnanalysis.export.argos` -- an ARGoS Lua controller (and a Lua filter);
+* :mod:`bnanalysis.export.model` -- the data every target renders (:class:`ControllerModel`).
+
+See ``docs/export.md`` for loading each on the robot or simulator and the assumed sensor thresholds.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from bnanalysis.export.argos import export_argos
+from bnanalysis.export.c import export_c
+from bnanalysis.export.model import ControllerModel, coupling_of, load_for_export
+from bnanalysis.export.webots import export_webots
+from logs.errors import ParameterError
+
+__all__ = ["TARGETS", "export", "ControllerModel", "load_for_export", "coupling_of", "export_c", "export_webots", "export_argos"]
+
+TARGETS = {"c": export_c, "webots": export_webots, "argos": export_argos}
+"""The export targets and their writers."""
+
+
+def export(model: ControllerModel, target: str, out: str | os.PathLike) -> list[Path]:
+    """Write ``model`` as a controller for ``target`` ('c', 'webots' or 'argos') into ``out``; returns the files.
+
+    Raises
+    ------
+    ParameterError
+        On an unknown target.
+    """
+    if target not in TARGETS:
+        raise ParameterError(f"The 'target' parameter must be one of {sorted(TARGETS)}; got {target!r}.")
+    return TARGETS[target](model, out)

@@ -1,0 +1,181 @@
+"""What every exported controller holds: the network with its coupling, as plain data.
+
+:class:`ControllerModel` gathers, from a :class:`sim.network.BooleanNetwork` and the configuration it
+was designed with (:class:`sim.coupling.Coupling`, :class:`sim.world.WorldConfig`,
+:class:`sim.task.TaskConfig`), everything a controller outside this package needs: the regulators and
+truth tables, which nodes the sensors clamp and which drive the wheels, the light code table, the start
+state, the wheel speed and the control period.  The targets (:mod:`bnanalysis.export.c`,
+:mod:`~bnanalysis.export.webots`, :mod:`~bnanalysis.export.argos`) render it into source files with
+the templates of ``bnanalysis/export/templates/`` (placeholders ``@@KEY@@``).
+
+:func:`load_for_export` reads a network file or a design run directory (whose ``result.json`` holds
+the design configuration: coupling, world, task and update scheme).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from logs.errors import ParameterError
+from logs.logfile import package_version
+from sim.coupling import LIGHT_CODES, Coupling
+from sim.network import BooleanNetwork
+from sim.network_io import load_network
+from sim.task import TaskConfig
+from sim.update import UpdateScheme
+from sim.world import WorldConfig
+
+__all__ = ["ControllerModel", "load_for_export", "coupling_of", "render", "template"]
+
+
+@dataclass(frozen=True)
+class ControllerModel:
+    """A network and its coupling, ready to be written as a controller."""
+
+    net: BooleanNetwork
+    coupling: Coupling
+    world: WorldConfig
+    task: TaskConfig
+    update: UpdateScheme
+    title: str
+
+    def __post_init__(self) -> None:
+        self.coupling.check(self.net.n)
+
+    @classmethod
+    def of(cls, net: BooleanNetwork, *, coupling: Coupling | None = None, world: WorldConfig | None = None,
+           task: TaskConfig | None = None, update: UpdateScheme | None = None, title: str | None = None) -> ControllerModel:
+        """The model of ``net``; the update scheme defaults to the one recorded in the network's metadata."""
+        if update is None:
+            update = UpdateScheme.from_dict(net.metadata.get("update")) if isinstance(net.metadata.get("update"), dict) else UpdateScheme()
+        return cls(net, coupling or Coupling(), world or WorldConfig(), task or TaskConfig(), update,
+                   title or "bnrobotics Boolean-network controller")
+
+    # ------------------------------------------------------------------ derived data
+    @property
+    def n(self) -> int:
+        """Number of nodes."""
+        return self.net.n
+
+    @property
+    def start_state(self) -> tuple[int, ...]:
+        """The start state written into the controller: all zeros (the program starts from reset)."""
+        return (0,) * self.n
+
+    @property
+    def start_text(self) -> str:
+        """The start state in words."""
+        extra = ("" if self.task.start_state == "zeros" else
+                 " (the design drew a random start state per trial; the controller starts from zeros, or pass one)")
+        return "all nodes 0 (the program starts from reset)" + extra
+
+    @property
+    def code_values(self) -> tuple[int, ...]:
+        """The light code of sectors 1..8 (4-bit integers, most significant bit on the first light node)."""
+        return LIGHT_CODES[self.coupling.light_code]
+
+    @property
+    def update_text(self) -> str:
+        """The update the controller runs, and a warning when the design used another one."""
+        if self.update.is_default:
+            return "synchronous, deterministic (as designed)"
+        return (f"synchronous, deterministic -- NOTE: the network was designed under the '{self.update}' scheme "
+                "(sim.update); the exported controller runs the synchronous update")
+
+    @property
+    def provenance(self) -> str:
+        """One line on where the network comes from (its metadata)."""
+        md = self.net.metadata
+        parts = [f"{k}={md[k]}" for k in ("origin", "seed", "train_error") if k in md]
+        return ", ".join(parts) or "unknown"
+
+    def name(self, i: int) -> str:
+        """Node name of index ``i`` (sanitised for a comment)."""
+        return "".join(ch for ch in self.net.names[i] if ch.isprintable() and ch not in "*/\\")
+
+    def common(self) -> dict[str, str]:
+        """Placeholders shared by every target."""
+        c = self.coupling
+        return {
+            "TITLE": self.title,
+            "VERSION": package_version() or "unknown",
+            "N": str(self.n),
+            "NAMES_SUMMARY": f"{self.name(0)} .. {self.name(self.n - 1)}" if self.n > 1 else self.name(0),
+            "PROVENANCE": self.provenance.replace("*/", ""),
+            "SOUND": str(c.sound),
+            "SOUND_NAME": self.name(c.sound),
+            "LIGHT": ", ".join(str(j) for j in c.light),
+            "LIGHT_NAMES": ", ".join(self.name(j) for j in c.light),
+            "LEFT": str(c.left),
+            "LEFT_NAME": self.name(c.left),
+            "RIGHT": str(c.right),
+            "RIGHT_NAME": self.name(c.right),
+            "CODE": {"gray": "reflected Gray", "johnson": "cyclic Johnson"}[c.light_code],
+            "SPEED": repr(float(self.world.speed)),
+            "DT": repr(float(self.world.dt)),
+            "UPDATE": self.update_text,
+            "START": self.start_text,
+            "IS_INPUT": ", ".join("1" if i in set(c.input_nodes) else "0" for i in range(self.n)),
+            "START_STATE": ", ".join(str(v) for v in self.start_state),
+        }
+
+
+def template(name: str) -> str:
+    """The text of a template file of ``bnanalysis/export/templates/``."""
+    return resources.files("bnanalysis.export").joinpath("templates", name).read_text()
+
+
+def render(name: str, values: dict[str, str]) -> str:
+    """Template ``name`` with every ``@@KEY@@`` replaced (an unknown placeholder is an error)."""
+    text = template(name)
+    for key, value in values.items():
+        text = text.replace(f"@@{key}@@", value)
+    if "@@" in text:
+        start = text.index("@@")
+        raise RuntimeError(f"template {name} has an unfilled placeholder near {text[start:start + 30]!r}")
+    return text
+
+
+def load_for_export(path: str | os.PathLike, *, light_code: str | None = None) -> ControllerModel:
+    """The controller model of a network file (``.json``/``.bnet``: the paper's coupling and world) or of
+    a design run directory (``network.json`` beside ``result.json``: the design's coupling, world, task
+    and update scheme).  ``light_code`` ('gray' or 'johnson') overrides the light code (a network file
+    does not record it; default 'gray').
+
+    Raises
+    ------
+    ParameterError
+        If ``path`` is neither a network file nor a run directory.
+    """
+    p = Path(path)
+    run_dir = p if p.is_dir() else (p.parent if (p.parent / "result.json").is_file() and p.name == "network.json" else None)
+    if run_dir is not None:
+        if not (run_dir / "network.json").is_file() or not (run_dir / "result.json").is_file():
+            raise ParameterError(f"The 'network' directory '{p}' must be a design run directory (network.json and result.json); it is not.")
+        from design.config import DesignConfig
+
+        try:
+            cfg = DesignConfig.from_dict(json.loads((run_dir / "result.json").read_text())["config"])
+        except (OSError, KeyError, json.JSONDecodeError) as exc:
+            raise ParameterError(f"The run directory's result.json '{run_dir / 'result.json'}' cannot be read: {exc}.") from None
+        net = load_network(run_dir / "network.json")
+        coupling = cfg.coupling if light_code is None else Coupling.from_dict({**cfg.coupling.to_dict(), "light_code": light_code})
+        return ControllerModel.of(net, coupling=coupling, world=cfg.world, task=cfg.test_task, update=cfg.update,
+                                  title=f"bnrobotics controller of {run_dir.name}")
+    if not p.is_file():
+        raise ParameterError(f"The 'network' parameter must be a network file (.json, .bnet) or a design run directory; '{p}' does not exist.")
+    net = load_network(p)
+    return ControllerModel.of(net, coupling=coupling_of(net, light_code or "gray"), title=f"bnrobotics controller of {p.stem}")
+
+
+def coupling_of(net: BooleanNetwork, light_code: str = "gray") -> Coupling:
+    """The coupling a network file records in its roles: inputs (sound, then the 4 light bits) and outputs
+    (left, right wheel), in that order as :func:`design.descent.initial_network` writes them; the paper's
+    coupling when the file records no such roles."""
+    if len(net.inputs) == 5 and len(net.outputs) == 2:
+        return Coupling(sound=net.inputs[0], light=net.inputs[1:], left=net.outputs[0], right=net.outputs[1], light_code=light_code)
+    return Coupling(light_code=light_code)

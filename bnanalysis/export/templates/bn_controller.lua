@@ -1,0 +1,129 @@
+-- @@TITLE@@
+--
+-- ARGoS Lua controller (and a plain Lua 5.1-5.4 module) of a Boolean network exported by
+-- bnrobotics @@VERSION@@ (`bnrobot export --target argos`).  Self-contained: no dependency on bnrobotics.
+-- Network: @@N@@ nodes; provenance: @@PROVENANCE@@.
+-- Coupling (node numbers are 0-based as in bnrobotics; Lua arrays below are indexed node + 1):
+--   sound  -> node @@SOUND@@ (@@SOUND_NAME@@); light -> nodes @@LIGHT@@ (@@LIGHT_NAMES@@), the @@CODE@@ code of the sector;
+--   wheels <- node @@LEFT@@ (@@LEFT_NAME@@) left, node @@RIGHT@@ (@@RIGHT_NAME@@) right: 1 = on at @@SPEED@@ m/s.
+-- Light sector: 1..8, pi/4 wide, 1 = straight ahead, numbered clockwise (3 = light on the right).
+-- Update: @@UPDATE@@.  Start state: @@START@@.
+-- ARGoS: use with ticks_per_second = @@TICKS@@ (one control step every @@DT@@ s); sensors <light> (foot-bot:
+-- robot.light, 24 readings {value, angle}, value larger = brighter, angle counter-clockwise from the front)
+-- and, for the clap, <range_and_bearing> (a message whose first byte is 1) or the environment variable
+-- BN_CLAP_STEP (a control step number, 1-based); actuator <differential_steering> (robot.wheels, cm/s).
+
+local BN = {}
+BN.N = @@N@@
+BN.SOUND = @@SOUND1@@          -- Lua index (node + 1)
+BN.LIGHT = {@@LIGHT1@@}
+BN.LEFT = @@LEFT1@@
+BN.RIGHT = @@RIGHT1@@
+BN.SPEED_CM_S = @@SPEED_CM@@   -- wheel speed when on, cm/s (robot.wheels.set_velocity's unit)
+-- ASSUMED threshold: below this summed light value no light is seen and the last sector is kept.
+BN.LIGHT_MIN_TOTAL = 0.01
+-- The light sensor's name in `robot` ("light" for the foot-bot; set it to your e-puck plugin's light sensor).
+BN.LIGHT_SENSOR = "light"
+BN.REGS = {
+@@LUA_REGS@@
+}
+BN.TABLES = {
+@@LUA_TABLES@@
+}
+BN.IS_INPUT = {@@IS_INPUT@@}
+BN.START = {@@START_STATE@@}
+BN.CODE = {@@CODE_BITS@@}      -- sector k -> 4 bits, most significant first
+
+function BN.reset()
+  local x = {}
+  for i = 1, BN.N do x[i] = BN.START[i] end
+  return x
+end
+
+-- One control step: clamp the inputs (sound 0/1, sector 1..8), update synchronously; returns left, right (0/1).
+function BN.control_step(x, sound, sector)
+  if sector == nil or sector < 1 or sector > 8 then sector = 1 end
+  x[BN.SOUND] = (sound ~= 0 and sound ~= false) and 1 or 0
+  local code = BN.CODE[sector]
+  for b = 1, 4 do x[BN.LIGHT[b]] = code[b] end
+  local nxt = {}
+  for i = 1, BN.N do
+    if BN.IS_INPUT[i] == 1 then
+      nxt[i] = x[i]
+    else
+      local row = 0
+      local regs = BN.REGS[i]
+      for j = 1, #regs do row = 2 * row + x[regs[j]] end
+      nxt[i] = BN.TABLES[i][row + 1]
+    end
+  end
+  for i = 1, BN.N do x[i] = nxt[i] end
+  return x[BN.LEFT], x[BN.RIGHT]
+end
+
+-- The sector of a bearing measured clockwise from straight ahead (radians).
+function BN.sector_of_bearing(bearing_cw)
+  local a = (bearing_cw + math.pi / 8) % (2 * math.pi)
+  local k = math.floor(a / (math.pi / 4))
+  if k > 7 then k = 7 end
+  return k + 1
+end
+
+-- The light's sector from readings {value = intensity (larger = brighter), angle = counter-clockwise from the front}.
+function BN.sector_of_light(readings, min_total, previous)
+  local fwd, right, total = 0, 0, 0
+  for i = 1, #readings do
+    local v = readings[i].value
+    if v > 0 then
+      fwd = fwd + v * math.cos(readings[i].angle)
+      right = right - v * math.sin(readings[i].angle)
+      total = total + v
+    end
+  end
+  if total < min_total or (fwd == 0 and right == 0) then return previous or 1 end
+  local bearing = math.atan2 and math.atan2(right, fwd) or math.atan(right, fwd)
+  return BN.sector_of_bearing(bearing)
+end
+
+function BN.state_string(x)
+  local c = {}
+  for i = 1, BN.N do c[i] = tostring(math.floor(x[i])) end
+  return table.concat(c)
+end
+
+-- ---------------------------------------------------------------- the ARGoS controller functions
+local state, sector, steps, clap_step
+
+function init()
+  state = BN.reset()
+  sector = 1
+  steps = 0
+  clap_step = tonumber(os.getenv and os.getenv("BN_CLAP_STEP") or nil)
+end
+
+local function clap_heard()
+  if clap_step ~= nil and steps == clap_step then return 1 end
+  local rab = robot.range_and_bearing
+  if rab ~= nil then
+    for i = 1, #rab do
+      if rab[i].data ~= nil and rab[i].data[1] == 1 then return 1 end
+    end
+  end
+  return 0
+end
+
+function step()
+  steps = steps + 1
+  sector = BN.sector_of_light(robot[BN.LIGHT_SENSOR], BN.LIGHT_MIN_TOTAL, sector)
+  local left, right = BN.control_step(state, clap_heard(), sector)
+  robot.wheels.set_velocity(left * BN.SPEED_CM_S, right * BN.SPEED_CM_S)
+end
+
+function reset()
+  init()
+end
+
+function destroy()
+end
+
+return BN
