@@ -6,6 +6,13 @@ transition graph (``transitions.graphml``, ``transitions.json``), the clap trans
 ``asynchronous=True`` also ``async_attractors.csv``.  For a recording, in addition, the per-step
 reconstruction (``reconstruction.parquet``), the attractor changes (``attractor_changes.csv``) and
 the empirical state graph of the visited states (``visited.graphml``).
+
+Update scheme.  The landscape, the transitions, the clap transitions, the measures and the
+reconstruction assume the synchronous update (DESIGN.md).  ``analysis.json`` and
+:attr:`Analysis.update_note` say so.  A network designed under an asynchronous scheme of
+:mod:`sim.update` (recorded in its metadata, or in the recording's ``/meta``) also gets its general
+asynchronous landscape, which contains every trajectory of the random-order, random-node and count
+schemes: ``async_landscape.json`` and ``async_attractors.csv`` (the synchronous files stay, marked).
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ from logs.errors import ParameterError, RecordingError
 from sim.coupling import Coupling
 from sim.network import BooleanNetwork
 from sim.network_io import load_network, network_from_dict
+from sim.update import UpdateScheme
 
 __all__ = ["Analysis", "analyze", "load_subject", "recording_arrays"]
 
@@ -44,6 +52,19 @@ class Analysis:
     measures: pd.DataFrame | None = None
     reconstruction: Reconstruction | None = None
     files: list[Path] = field(default_factory=list)
+    update: UpdateScheme = field(default_factory=UpdateScheme)
+    async_landscape: Landscape | None = None
+
+    @property
+    def update_note(self) -> str:
+        """One line for the summary: which update the landscape assumes, and the design's scheme."""
+        if self.update.asynchronous:
+            return (f"update: the network was designed under the '{self.update}' scheme; landscape.json, transitions, "
+                    "measures and reconstruction assume the synchronous update; its asynchronous landscape is async_landscape.json")
+        if not self.update.is_default:
+            return (f"update: the network was designed under the '{self.update}' scheme; the landscape is that of its "
+                    "noise-free synchronous update")
+        return "update: the landscape assumes the synchronous update (the network's design scheme)"
 
 
 def _csv(df: pd.DataFrame, path: Path, files: list[Path]) -> None:
@@ -83,6 +104,14 @@ def load_subject(path: str | os.PathLike, network: str | os.PathLike | None = No
     return load_network(p), None, None
 
 
+def design_update(net: BooleanNetwork, run=None) -> UpdateScheme:
+    """The update scheme a network was designed or recorded under (its metadata, a recording's ``/meta``)."""
+    for d in ((run.meta.get("update") if run is not None else None), net.metadata.get("update")):
+        if isinstance(d, dict):
+            return UpdateScheme.from_dict(d)
+    return UpdateScheme()
+
+
 def analyze(
     net: BooleanNetwork,
     coupling: Coupling | None,
@@ -93,8 +122,14 @@ def analyze(
     asynchronous: bool = False,
     method: str = "auto",
     seed: int = 0,
+    update: UpdateScheme | None = None,
 ) -> Analysis:
-    """Compute the landscape, transitions, measures (and reconstruction of ``run``) and write them to ``out``."""
+    """Compute the landscape, transitions, measures (and reconstruction of ``run``) and write them to ``out``.
+
+    ``update`` (default: :func:`design_update`) is the scheme the network was designed under; an
+    asynchronous one adds the asynchronous landscape (see the module docstring).
+    """
+    update = update if update is not None else design_update(net, run)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files: list[Path] = []
@@ -109,7 +144,7 @@ def analyze(
     write_landscape_json(land, out / "landscape.json")
     write_attractors_csv(land, out / "attractors.csv")
     files += [out / "landscape.json", out / "attractors.csv"]
-    res = Analysis(net, coupling, land, files=files)
+    res = Analysis(net, coupling, land, files=files, update=update)
     if not autonomous:
         res.graph = transition_graph(land)
         write_transition_graphml(res.graph, out / "transitions.graphml")
@@ -121,9 +156,16 @@ def analyze(
     res.measures = measures_table(land, rng=seed)
     _csv(res.measures, out / "measures.csv", files)
     _csv(derrida_curve(net, None, inputs=(), word=None, rng=seed), out / "derrida.csv", files)  # autonomous network
-    if asynchronous:
-        aland = asynchronous_landscape(net, coupling) if not autonomous else asynchronous_landscape(net, None, inputs=(), words=None)
+    if asynchronous or update.asynchronous:
+        if asynchronous:
+            aland = asynchronous_landscape(net, coupling) if not autonomous else asynchronous_landscape(net, None, inputs=(), words=None)
+        else:  # designed asynchronously: the words the sensors produce (the autonomous 2**N graph is too large at N = 20)
+            aland = asynchronous_landscape(net, coupling, autonomous=False, words="possible" if coupling is not None else "all")
+        res.async_landscape = aland
         _csv(aland.table(), out / "async_attractors.csv", files)
+        if update.asynchronous:
+            write_landscape_json(aland, out / "async_landscape.json")
+            files.append(out / "async_landscape.json")
     if run is not None and coupling is not None and not autonomous:
         states, words, init = recording_arrays(run, coupling)
         rec = reconstruct(net, coupling, states, words, landscape=land, initial_state=init)
@@ -143,4 +185,16 @@ def analyze(
         with atomic_write(out / "visited.graphml", "wb") as f:
             nx.write_graphml(g, f)
         files.append(out / "visited.graphml")
+    import json
+
+    from logs.atomic import atomic_write_text
+
+    synchronous_files = [p.name for p in files if not p.name.startswith("async_") and p.name != "derrida.csv"]
+    atomic_write_text(out / "analysis.json", json.dumps({
+        "update": update.to_dict(), "update_text": str(update), "landscape_update": "synchronous",
+        "assumes_synchronous": synchronous_files,
+        "asynchronous_landscape": "async_landscape.json" if update.asynchronous else None,
+        "note": res.update_note,
+    }, indent=1) + "\n")
+    files.append(out / "analysis.json")
     return res
