@@ -16,68 +16,56 @@ The modules, one concept each:
 * :mod:`bnanalysis.bench` -- timings against the targets;
 * :mod:`bnanalysis.views` -- runs, searches and landscapes in rerun (imports rerun lazily);
 * :mod:`bnanalysis.studies` -- error landscapes, random walks, search diagnostics, comparisons.
+
+The names below are re-exported lazily, so that importing one module of the package (the command
+line, :mod:`bnanalysis.views`) does not import every other one and its libraries (pandas, networkx,
+scipy, numba).
 """
 
-from bnanalysis.asynchronous import asynchronous_landscape
-from bnanalysis.attractors import synchronous_landscape
-from bnanalysis.behaviour import behaviour_name, move_name
-from bnanalysis.errors import LandscapeTooLargeError
-from bnanalysis.landscape import (
-    Attractor,
-    Landscape,
-    WordLandscape,
-    read_attractors_csv,
-    read_landscape_json,
-    write_attractors_csv,
-    write_landscape_json,
-)
-from bnanalysis.measures import attractor_robustness, average_sensitivity, basin_entropy, derrida_curve, measures_table, sensitivities
-from bnanalysis.reconstruction import Reconstruction, reconstruct
-from bnanalysis.sampling import SamplingOptions, clopper_pearson_interval, wilson_interval
-from bnanalysis.state_space import StateSpace, parse_state, state_string, word_string
-from bnanalysis.transitions import (
-    clap_transitions,
-    read_transition_graphml,
-    read_transition_json,
-    transition_graph,
-    transition_table,
-    write_transition_graphml,
-    write_transition_json,
-)
+from __future__ import annotations
 
-__all__ = [
-    "Attractor",
-    "Landscape",
-    "LandscapeTooLargeError",
-    "Reconstruction",
-    "SamplingOptions",
-    "StateSpace",
-    "WordLandscape",
-    "asynchronous_landscape",
-    "attractor_robustness",
-    "average_sensitivity",
-    "basin_entropy",
-    "behaviour_name",
-    "clap_transitions",
-    "clopper_pearson_interval",
-    "derrida_curve",
-    "measures_table",
-    "move_name",
-    "parse_state",
-    "read_attractors_csv",
-    "read_landscape_json",
-    "read_transition_graphml",
-    "read_transition_json",
-    "reconstruct",
-    "sensitivities",
-    "state_string",
-    "synchronous_landscape",
-    "transition_graph",
-    "transition_table",
-    "wilson_interval",
-    "word_string",
-    "write_attractors_csv",
-    "write_landscape_json",
-    "write_transition_graphml",
-    "write_transition_json",
-]
+import importlib
+from typing import TYPE_CHECKING, Any
+
+_EXPORTS = {
+    "bnanalysis.asynchronous": ["asynchronous_landscape"],
+    "bnanalysis.attractors": ["synchronous_landscape"],
+    "bnanalysis.behaviour": ["behaviour_name", "move_name"],
+    "bnanalysis.errors": ["LandscapeTooLargeError"],
+    "bnanalysis.landscape": ["Attractor", "Landscape", "WordLandscape", "read_attractors_csv", "read_landscape_json", "write_attractors_csv", "write_landscape_json"],
+    "bnanalysis.measures": ["attractor_robustness", "average_sensitivity", "basin_entropy", "derrida_curve", "measures_table", "sensitivities"],
+    "bnanalysis.reconstruction": ["Reconstruction", "reconstruct"],
+    "bnanalysis.sampling": ["SamplingOptions", "clopper_pearson_interval", "wilson_interval"],
+    "bnanalysis.state_space": ["StateSpace", "parse_state", "state_string", "word_string"],
+    "bnanalysis.transitions": ["clap_transitions", "read_transition_graphml", "read_transition_json", "transition_graph", "transition_table", "write_transition_graphml", "write_transition_json"],
+}  # fmt: skip
+_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
+
+__all__ = sorted(name for names in _EXPORTS.values() for name in names)
+
+
+def __getattr__(name: str) -> Any:
+    try:
+        module = _WHERE[name]
+    except KeyError:
+        raise AttributeError(f"module 'bnanalysis' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])
+
+
+if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
+    from bnanalysis.asynchronous import asynchronous_landscape
+    from bnanalysis.attractors import synchronous_landscape
+    from bnanalysis.behaviour import behaviour_name, move_name
+    from bnanalysis.errors import LandscapeTooLargeError
+    from bnanalysis.landscape import Attractor, Landscape, WordLandscape, read_attractors_csv, read_landscape_json, write_attractors_csv, write_landscape_json
+    from bnanalysis.measures import attractor_robustness, average_sensitivity, basin_entropy, derrida_curve, measures_table, sensitivities
+    from bnanalysis.reconstruction import Reconstruction, reconstruct
+    from bnanalysis.sampling import SamplingOptions, clopper_pearson_interval, wilson_interval
+    from bnanalysis.state_space import StateSpace, parse_state, state_string, word_string
+    from bnanalysis.transitions import clap_transitions, read_transition_graphml, read_transition_json, transition_graph, transition_table, write_transition_graphml, write_transition_json

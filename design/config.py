@@ -18,7 +18,7 @@ from sim.coupling import Coupling
 from sim.task import TaskConfig
 from sim.world import WorldConfig
 
-__all__ = ["Phase", "DesignConfig", "paper_schedule", "load_config"]
+__all__ = ["Phase", "DesignConfig", "paper_clap_range", "paper_schedule", "load_config"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -39,10 +39,18 @@ class Phase:
         return {"iterations": self.iterations, "task": self.task.to_dict()}
 
 
+def paper_clap_range(steps: int) -> tuple[int, int]:
+    """The paper's clap window {500..650} of T = 1000, scaled to a trial of ``steps`` steps.
+
+    >>> paper_clap_range(1000), paper_clap_range(200), paper_clap_range(1)
+    ((500, 650), (100, 130), (1, 1))
+    """
+    return (max(1, round(0.5 * steps)), max(1, round(0.65 * steps)))
+
+
 def paper_schedule(iterations: tuple[int, int] = (5000, 20000), steps: tuple[int, int] = (500, 1000), *, alpha: float = 0.5, n_claps: int = 1, perturb: bool = True, start_state: str = "zeros") -> tuple[Phase, ...]:
     """The paper's two phases: phototaxis only (no clap), then the full task with the clap."""
-    # the paper's clap window {500..650} of T = 1000, scaled to the phase's T
-    clap_range = (max(1, round(0.5 * steps[1])), max(1, round(0.65 * steps[1])))
+    clap_range = paper_clap_range(steps[1])
     base = TaskConfig(steps=steps[1], n_claps=n_claps, clap_range=clap_range, alpha=alpha, perturb=perturb, start_state=start_state)
     first = base.replace(steps=steps[0], n_claps=0)
     return (Phase(iterations=iterations[0], task=first), Phase(iterations=iterations[1], task=base))

@@ -4,24 +4,60 @@ The readable reference (:func:`run_reference`, :class:`EpuckEnv`) and the compil
 (:func:`simulate`, :func:`evaluate`) share the configuration objects (:class:`WorldConfig`,
 :class:`TaskConfig`, :class:`Coupling`) and the physics functions of :mod:`sim.world`, and agree
 bit for bit.
+
+The names below are re-exported lazily, so that importing a light module such as
+:mod:`sim.world` or :mod:`sim.task` (the command line reads their defaults at ``--help``) does not
+compile or even import numba.
 """
 
-from sim.coupling import LIGHT_CODES, Coupling, light_code_table
-from sim.env import EpuckEnv
-from sim.kernel import Evaluation, KernelNetwork, evaluate, kernel_network, simulate
-from sim.network import BooleanNetwork, random_network
-from sim.network_io import from_bnet, from_json, load_network, network_from_dict, network_to_dict, save_network, to_bnet, to_json
-from sim.reference import run_reference
-from sim.scoring import errors_from_sums, phase_coefficients, phase_layout, trial_error
-from sim.task import TaskConfig
-from sim.trace import Trace
-from sim.trials import TrialBatch, TrialSpec, batch_of, make_trials, noise_arrays
-from sim.world import WorldConfig, light_sector, move
+from __future__ import annotations
 
-__all__ = [
-    "LIGHT_CODES", "Coupling", "light_code_table", "EpuckEnv", "Evaluation", "KernelNetwork", "evaluate",
-    "kernel_network", "simulate", "BooleanNetwork", "random_network", "from_bnet", "from_json", "load_network",
-    "network_from_dict", "network_to_dict", "save_network", "to_bnet", "to_json", "run_reference",
-    "errors_from_sums", "phase_coefficients", "phase_layout", "trial_error", "TaskConfig", "Trace", "TrialBatch",
-    "TrialSpec", "batch_of", "make_trials", "noise_arrays", "WorldConfig", "light_sector", "move",
-]
+import importlib
+from typing import TYPE_CHECKING, Any
+
+_EXPORTS = {
+    "sim.coupling": ["LIGHT_CODES", "Coupling", "light_code_table"],
+    "sim.env": ["EpuckEnv"],
+    "sim.kernel": ["Evaluation", "KernelNetwork", "evaluate", "kernel_network", "simulate"],
+    "sim.network": ["BooleanNetwork", "random_network"],
+    "sim.network_io": [
+        "from_bnet", "from_json", "load_network", "network_from_dict", "network_to_dict", "save_network", "to_bnet", "to_json",
+    ],
+    "sim.reference": ["run_reference"],
+    "sim.scoring": ["errors_from_sums", "phase_coefficients", "phase_layout", "trial_error"],
+    "sim.task": ["TaskConfig"],
+    "sim.trace": ["Trace"],
+    "sim.trials": ["TrialBatch", "TrialSpec", "batch_of", "make_trials", "noise_arrays"],
+    "sim.world": ["WorldConfig", "light_sector", "move"],
+}  # fmt: skip
+_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
+
+__all__ = [name for names in _EXPORTS.values() for name in names]
+
+
+def __getattr__(name: str) -> Any:
+    try:
+        module = _WHERE[name]
+    except KeyError:
+        raise AttributeError(f"module 'sim' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])
+
+
+if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
+    from sim.coupling import LIGHT_CODES, Coupling, light_code_table
+    from sim.env import EpuckEnv
+    from sim.kernel import Evaluation, KernelNetwork, evaluate, kernel_network, simulate
+    from sim.network import BooleanNetwork, random_network
+    from sim.network_io import from_bnet, from_json, load_network, network_from_dict, network_to_dict, save_network, to_bnet, to_json
+    from sim.reference import run_reference
+    from sim.scoring import errors_from_sums, phase_coefficients, phase_layout, trial_error
+    from sim.task import TaskConfig
+    from sim.trace import Trace
+    from sim.trials import TrialBatch, TrialSpec, batch_of, make_trials, noise_arrays
+    from sim.world import WorldConfig, light_sector, move

@@ -13,7 +13,7 @@ The modules, one concept each:
 * :mod:`bnanalysis.studies.comparison` -- per-network and pairwise comparison, fitness-distance correlation;
 * :mod:`bnanalysis.studies.methods` -- search variants compared on an equal budget by success rate;
 * :mod:`bnanalysis.studies.figures` -- the PNG figures of all of the above;
-* :mod:`bnanalysis.studies.cli` -- the ``bnrobot landscape``, ``compare`` and ``methods`` commands.
+* :mod:`bnanalysis.cli.studies` (in the command-line package) -- the ``bnrobot landscape``, ``compare`` and ``methods`` commands.
 """
 
 from bnanalysis.studies.comparison import (

@@ -42,9 +42,9 @@ def test_record_writes_what_the_kernel_simulates(tmp_path, net_file, capsys):
 @pytest.mark.parametrize(
     "argv,needle",
     [
-        (["record", "--steps", "0"], "'steps'"),
+        (["record", "--steps", "0"], "The '--steps' option must be a positive number of steps; got 0."),
         (["record", "--clap", "2000"], "clap"),
-        (["record", "--sensor-noise", "1.5"], "'sensor_noise' parameter must be in [0.0, 1.0]; got 1.5"),
+        (["record", "--sensor-noise", "1.5"], "The '--sensor-noise' option must be in [0.0, 1.0]; got 1.5"),
         (["record", "--network", "/nonexistent.bnet"], "Cannot read network file"),
     ],
 )
@@ -96,8 +96,9 @@ def test_view_command(tmp_path, net_file, capsys, monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     capsys.readouterr()
     assert main(["view", str(rec), "--spawn"]) == 0
-    out = capsys.readouterr().out
-    assert "warning: No display" in out and (tmp_path / "run.rrd").stat().st_size > 0
+    cap = capsys.readouterr()
+    assert "bnrobot view: warning: No display" in cap.err and "run.rrd" in cap.out
+    assert (tmp_path / "run.rrd").stat().st_size > 0
     (tmp_path / "bad.mcap").write_text("not mcap")
     assert main(["view", str(tmp_path / "bad.mcap")]) == 2
     err = capsys.readouterr().err.strip().splitlines()

@@ -226,9 +226,9 @@ def test_cli_design_and_errors(tmp_path, capsys):
     assert "training error" in out and (tmp_path / "d" / "result.json").is_file()
     assert main(["design", "--iterations", "0", "10", "--out", str(tmp_path / "e")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "'iterations'" in err[0]
+    assert len(err) == 1 and "The '--iterations' option of a phase must be a positive int; got 0." in err[0]
     assert main(["design", "--alpha", "2", "--out", str(tmp_path / "e")]) == 2
-    assert "'alpha'" in capsys.readouterr().err
+    assert "The '--alpha' option must be in [0.0, 1.0]; got 2" in capsys.readouterr().err
     assert main(["campaign", "--runs", "1", "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "c")]) == 2
     assert "cannot be reached" in capsys.readouterr().err
 

@@ -1,0 +1,311 @@
+"""Option groups shared by the ``bnrobot`` commands, each defined once.
+
+Every helper here takes an :class:`argparse.ArgumentParser` (or an argument group) and adds one
+group of options; the matching ``*_config(args)`` function turns the parsed options into the
+library's configuration object.  Defaults are read from the configuration dataclasses
+(:class:`sim.world.WorldConfig`, :class:`sim.task.TaskConfig`, :class:`sim.coupling.Coupling`,
+:class:`design.config.DesignConfig`) with :func:`defaults`, never copied as literals, so that a
+changed default changes the help text and the command together.
+
+Only light modules are imported at module level (the configuration modules import ``numpy`` at
+most); anything heavier is imported inside the function that needs it.
+
+To reuse a group in a new command::
+
+    from bnanalysis.cli import options
+
+    def register(sub):
+        p = options.command(sub, "mycommand", help="...", description="...")
+        options.add_seed(p)
+        options.add_out(p, "mycommand-out", directory=True)
+        options.add_force(p)
+        p.set_defaults(func=cmd_mycommand)
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import functools
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from logs.errors import ParameterError
+
+__all__ = [
+    "defaults", "command", "add_seed", "add_out", "add_force", "add_quiet", "add_world", "world_config",
+    "coupling_config", "add_design", "design_config", "add_sets", "add_dask", "progress", "Progress", "say", "warn",
+]  # fmt: skip
+
+
+@functools.cache
+def defaults(cls: type) -> dict[str, Any]:
+    """The default of every field of a configuration dataclass, by field name.
+
+    A field with a ``default_factory`` is built once (cheap: the configuration classes are plain data).
+
+    >>> from sim.task import TaskConfig
+    >>> defaults(TaskConfig)["steps"]
+    1000
+    """
+    out = {}
+    for f in dataclasses.fields(cls):
+        if f.default is not dataclasses.MISSING:
+            out[f.name] = f.default
+        elif f.default_factory is not dataclasses.MISSING:
+            out[f.name] = f.default_factory()
+    return out
+
+
+def _world_defaults() -> dict[str, Any]:
+    from sim.world import WorldConfig
+
+    return defaults(WorldConfig)
+
+
+def _task_defaults() -> dict[str, Any]:
+    from sim.task import TaskConfig
+
+    return defaults(TaskConfig)
+
+
+def _coupling_defaults() -> dict[str, Any]:
+    from sim.coupling import Coupling
+
+    return defaults(Coupling)
+
+
+def _design_defaults() -> dict[str, Any]:
+    from design.config import DesignConfig
+
+    return defaults(DesignConfig)
+
+
+# ----------------------------------------------------------------------------- commands
+def add_quiet(p) -> None:
+    """``-q/--quiet``: no progress output and no summary beyond errors and warnings."""
+    p.add_argument("-q", "--quiet", action="store_true", help="print only errors and warnings (no progress, no summary)")
+
+
+def command(sub, name: str, **kwargs) -> argparse.ArgumentParser:
+    """Add the subcommand ``name`` to ``sub`` with the options every command has (``-q/--quiet``)."""
+    p = sub.add_parser(name, **kwargs)
+    add_quiet(p)
+    return p
+
+
+def add_seed(p, default: int = 0, help: str = "master seed (every random draw derives from it)") -> None:
+    """``--seed``: the seed of every random draw of the command."""
+    p.add_argument("--seed", type=int, default=default, help=f"{help} (default {default})")
+
+
+def add_out(p, default: str | None, *, directory: bool = False, help: str | None = None) -> None:
+    """``--out``: the output file or directory (missing parent directories are created)."""
+    what = "output directory" if directory else "output file"
+    text = help or what
+    text += f" (default {default})" if default is not None else ""
+    p.add_argument("--out", type=Path, default=None if default is None else Path(default), help=text)
+
+
+def add_force(p, what: str = "an existing output") -> None:
+    """``--force``: the one rule of every command: an existing output is replaced only with ``--force``."""
+    p.add_argument("--force", action="store_true", help=f"replace {what}")
+
+
+# ----------------------------------------------------------------------------- world
+def add_world(p) -> None:
+    """The noise, speed and light-code options (defaults of :class:`WorldConfig` and :class:`Coupling`)."""
+    w, c = _world_defaults(), _coupling_defaults()
+    g = p.add_argument_group("world")
+    g.add_argument("--sensor-noise", type=float, default=w["sensor_noise"], metavar="P",
+                   help=f"probability that the light sector is replaced by a neighbour (default {w['sensor_noise']:g})")
+    g.add_argument("--actuator-noise", type=float, default=w["actuator_noise"], metavar="SIGMA",
+                   help=f"s.d. of the multiplicative Gaussian noise on wheel speed (default {w['actuator_noise']:g})")
+    g.add_argument("--speed", type=float, default=w["speed"], help=f"wheel speed in m/s (default {w['speed']:g}, assumed)")
+    from sim.coupling import LIGHT_CODES
+
+    g.add_argument("--light-code", choices=sorted(LIGHT_CODES), default=c["light_code"],
+                   help=f"light sector code (default {c['light_code']})")
+
+
+def _cli_error(exc: ParameterError, names: dict[str, str]) -> ParameterError:
+    """The same error with the library's parameter names replaced by the CLI's options."""
+    text = str(exc)
+    for internal, option in names.items():
+        text = text.replace(f"'{internal}' parameter", f"'{option}' option").replace(f"'{internal}'", f"'{option}'")
+    return ParameterError(text)
+
+
+_WORLD_OPTIONS = {"sensor_noise": "--sensor-noise", "actuator_noise": "--actuator-noise", "speed": "--speed",
+                  "light_code": "--light-code"}
+
+
+def world_config(args):
+    """The :class:`sim.world.WorldConfig` of the world options."""
+    from sim.world import WorldConfig
+
+    try:
+        return WorldConfig(sensor_noise=args.sensor_noise, actuator_noise=args.actuator_noise, speed=args.speed)
+    except ParameterError as exc:
+        raise _cli_error(exc, _WORLD_OPTIONS) from None
+
+
+def coupling_config(args):
+    """The :class:`sim.coupling.Coupling` of the world options."""
+    from sim.coupling import Coupling
+
+    return Coupling(light_code=args.light_code)
+
+
+# ----------------------------------------------------------------------------- design
+def add_design(p) -> None:
+    """The design options (defaults of :class:`design.config.DesignConfig` and its paper schedule)."""
+    d = _design_defaults()
+    its = " ".join(str(ph.iterations) for ph in d["schedule"])
+    steps = " ".join(str(ph.task.steps) for ph in d["schedule"])
+    last = d["schedule"][-1].task
+    g = p.add_argument_group("design (paper defaults)")
+    g.add_argument("--config", type=Path, help="JSON or TOML file with DesignConfig fields (options below override it)")
+    g.add_argument("--iterations", type=int, nargs=2, metavar=("PHASE1", "PHASE2"), help=f"iterations of the two phases (default {its})")
+    g.add_argument("--phase-steps", type=int, nargs=2, metavar=("T1", "T2"), help=f"trial length of the two phases (default {steps})")
+    g.add_argument("--train", type=int, help=f"training trials (default {d['n_train']})")
+    g.add_argument("--test", type=int, help=f"test trials (default {d['n_test']})")
+    g.add_argument("--set-seed", type=int, help=f"seed of the training and test sets (default {d['set_seed']})")
+    g.add_argument("--alpha", type=float, help=f"weight of the phototaxis phase in E (default {last.alpha:g})")
+    g.add_argument("--claps", type=int, help=f"claps per trial in phase 2 (default {last.n_claps}; more = alternating behaviour)")
+    g.add_argument("--method", choices=["descent", "restarts", "annealing", "ils"], help=f"search method (default {d['method']}, the paper's)")
+    g.add_argument("--move", choices=["flip", "flip+rewire"], help=f"move set (default {d['move']})")
+    g.add_argument("--no-shortcuts", action="store_true", help="simulate every candidate in full (same result, slower)")
+    add_world(p)
+
+
+_DESIGN_OPTIONS = {"n_train": "--train", "n_test": "--test", "set_seed": "--set-seed", "alpha": "--alpha",
+                   "n_claps": "--claps", "iterations": "--iterations", "steps": "--phase-steps", "method": "--method",
+                   "move": "--move", **_WORLD_OPTIONS}
+
+
+def design_config(args):
+    """The :class:`design.config.DesignConfig` of the design options (over ``--config`` if given)."""
+    from design.config import DesignConfig, load_config, paper_schedule
+
+    try:
+        cfg = load_config(args.config) if args.config else DesignConfig()
+        changes: dict[str, Any] = {}
+        if args.iterations or args.phase_steps or args.alpha is not None or args.claps is not None:
+            it = tuple(args.iterations) if args.iterations else tuple(ph.iterations for ph in cfg.schedule[:2])
+            st = tuple(args.phase_steps) if args.phase_steps else tuple(ph.task.steps for ph in cfg.schedule[:2])
+            if len(it) != 2 or len(st) != 2:
+                raise ParameterError("The '--iterations'/'--phase-steps' options need a two-phase schedule in the config.")
+            changes["schedule"] = paper_schedule(
+                it, st, alpha=cfg.schedule[-1].task.alpha if args.alpha is None else args.alpha,
+                n_claps=cfg.schedule[-1].task.n_claps if args.claps is None else args.claps,
+            )
+        for opt, name in (("train", "n_train"), ("test", "n_test"), ("set_seed", "set_seed"), ("method", "method"), ("move", "move")):
+            if getattr(args, opt) is not None:
+                changes[name] = getattr(args, opt)
+        if args.no_shortcuts:
+            changes["shortcuts"] = False
+        changes["world"] = world_config(args)
+        changes["coupling"] = coupling_config(args)
+        return cfg.replace(**changes)
+    except ParameterError as exc:
+        raise _cli_error(exc, _DESIGN_OPTIONS) from None
+
+
+def add_sets(p, test: bool = False) -> None:
+    """``--train`` (and ``--test``) and ``--set-seed``: the trial sets of a study."""
+    d = _design_defaults()
+    g = p.add_argument_group("trial sets (default: the design's, read from result.json beside the network, else the paper's)")
+    g.add_argument("--train", type=int, help=f"training trials (default {d['n_train']})")
+    if test:
+        g.add_argument("--test", type=int, help=f"test trials (default {d['n_test']})")
+    g.add_argument("--set-seed", type=int, help=f"seed of the training and test sets (default {d['set_seed']})")
+
+
+def add_dask(p, default_workers: int = 2) -> None:
+    """``--workers`` and ``--scheduler``: where parallel work runs."""
+    p.add_argument("--workers", type=int, default=default_workers,
+                   help=f"Dask LocalCluster worker processes (default {default_workers}; 0 = in this process)")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://127.0.0.1:8786")
+
+
+# ----------------------------------------------------------------------------- progress
+class Progress:
+    """Progress of long work: a tqdm bar on a terminal, else a line every few seconds on stderr.
+
+    ``quiet`` turns it off.  The line form (``bnrobot record: 12/30 trials (40%), 3 s``) is what a log
+    file or a pipe wants: no carriage returns, not more than one line per ``interval`` seconds.
+    """
+
+    def __init__(self, total: int, desc: str, *, quiet: bool = False, command: str = "", unit: str = "it",
+                 interval: float = 5.0, stream=None) -> None:
+        self.total, self.desc, self.unit, self.interval = total, desc, unit, interval
+        self.command = command
+        self.stream = stream if stream is not None else sys.stderr
+        self.n = 0
+        self.postfix = ""
+        self._bar = None
+        self._enabled = not quiet
+        self._start = self._last = time.monotonic()
+        if self._enabled and _isatty(self.stream):
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=total, desc=desc, unit=unit, leave=False, dynamic_ncols=True, file=self.stream)
+
+    def update(self, n: int = 1) -> None:
+        self.n += n
+        if self._bar is not None:
+            self._bar.update(n)
+        elif self._enabled:
+            now = time.monotonic()
+            if now - self._last >= self.interval:
+                self._last = now
+                self._line(now)
+
+    def set_postfix_str(self, text: str) -> None:
+        self.postfix = text
+        if self._bar is not None:
+            self._bar.set_postfix_str(text)
+
+    def _line(self, now: float) -> None:
+        pct = f" ({100 * self.n / self.total:.0f}%)" if self.total else ""
+        extra = f", {self.postfix}" if self.postfix else ""
+        prefix = f"bnrobot {self.command}: " if self.command else ""
+        print(f"{prefix}{self.desc}: {self.n}/{self.total} {self.unit}{pct}, {now - self._start:.0f} s{extra}",
+              file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+    def __enter__(self) -> Progress:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _isatty(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):
+        return False
+
+
+def progress(args, total: int, desc: str, unit: str = "it") -> Progress:
+    """The :class:`Progress` of a command (off with ``-q/--quiet``)."""
+    return Progress(total, desc, quiet=getattr(args, "quiet", False), command=getattr(args, "command", "") or "", unit=unit)
+
+
+def say(args, *parts, **kwargs) -> None:
+    """Print a summary line unless ``-q/--quiet`` was given."""
+    if not getattr(args, "quiet", False):
+        print(*parts, **kwargs)
+
+
+def warn(args, text: str) -> None:
+    """Print one warning line on stderr (also with ``--quiet``)."""
+    print(f"bnrobot {getattr(args, 'command', '')}: warning: {text}", file=sys.stderr)

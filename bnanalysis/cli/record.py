@@ -1,0 +1,110 @@
+"""``bnrobot record``: simulate trials of a network and record every step to MCAP."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from bnanalysis.cli import options
+from logs.errors import ParameterError
+
+__all__ = ["register", "cmd_record", "task_config"]
+
+
+def register(sub) -> None:
+    """Add ``record`` to the subcommands."""
+    from design.config import DesignConfig
+
+    t = options._task_defaults()
+    d = options.defaults(DesignConfig)
+    r = options.command(
+        sub, "record", help="record trials of a network to an MCAP file",
+        description="Simulate trials of a network (a JSON or .bnet file, or a seeded random network) "
+        "and record every step to MCAP (open it in Foxglove, or read it with logs.read_run).",
+    )
+    r.add_argument("--network", type=Path, help="network file (.json or .bnet; nodes of a .bnet are x1, x2, ... in line order); default: a random network")
+    r.add_argument("--nodes", type=int, default=d["n_nodes"], help=f"random network: nodes (default {d['n_nodes']})")
+    r.add_argument("--k", type=int, default=d["k"], help=f"random network: regulators per node (default {d['k']})")
+    r.add_argument("--trials", type=int, default=d["n_train"], help=f"number of trials (default {d['n_train']})")
+    r.add_argument("--steps", type=int, default=t["steps"], help=f"steps per trial T (default {t['steps']})")
+    r.add_argument("--clap", type=int, help="clap at this step in every trial")
+    lo, hi = t["clap_range"]
+    r.add_argument("--clap-range", type=int, nargs=2, metavar=("A", "B"),
+                   help=f"clap step uniform in A..B (default the paper's {lo} {hi} of T = {t['steps']}, scaled to --steps)")
+    r.add_argument("--claps", type=int, default=t["n_claps"], help=f"claps per trial (default {t['n_claps']}; more = alternating behaviour)")
+    r.add_argument("--no-clap", action="store_true", help="no clap (phototaxis only)")
+    r.add_argument("--no-perturb", action="store_true", help="no rotation perturbation")
+    r.add_argument("--start-state", choices=["zeros", "random"], default=t["start_state"], help=f"initial BN state (default {t['start_state']})")
+    options.add_world(r)
+    options.add_seed(r)
+    options.add_out(r, "run.mcap", help="output MCAP file")
+    options.add_force(r, "an existing output file")
+    r.set_defaults(func=cmd_record)
+
+
+def task_config(args):
+    """The :class:`sim.task.TaskConfig` of the record options.
+
+    Without ``--clap``/``--clap-range`` the clap window is the paper's, scaled to ``--steps`` exactly as
+    :func:`design.config.paper_schedule` scales it; an explicit window must lie in 1..T.
+    """
+    from design.config import paper_clap_range
+    from sim.task import TaskConfig
+
+    if args.steps < 1:
+        raise ParameterError(f"The '--steps' option must be a positive number of steps; got {args.steps}.")
+    if args.clap is not None:
+        if not 1 <= args.clap <= args.steps:
+            raise ParameterError(f"The '--clap' option must be a step in 1..{args.steps} (--steps); got {args.clap}.")
+        clap_range, n_claps = (args.clap, args.clap), 1
+    else:
+        if args.clap_range is not None:
+            clap_range = tuple(args.clap_range)
+            a, b = clap_range
+            if not 1 <= a <= b <= args.steps:
+                raise ParameterError(f"The '--clap-range' option must be A B with 1 <= A <= B <= {args.steps} (--steps); got {a} {b}.")
+        else:
+            clap_range = paper_clap_range(args.steps)
+        n_claps = 0 if args.no_clap else args.claps
+    if n_claps < 0:
+        raise ParameterError(f"The '--claps' option must be 0 or more; got {n_claps}.")
+    try:
+        return TaskConfig(steps=args.steps, clap_range=clap_range, n_claps=n_claps, perturb=not args.no_perturb,
+                          start_state=args.start_state)
+    except ParameterError as exc:
+        raise options._cli_error(exc, {"steps": "--steps", "clap_range": "--clap-range", "n_claps": "--claps"}) from None
+
+
+def cmd_record(args) -> int:
+    import numpy as np
+
+    from sim.network import random_network
+    from sim.network_io import load_network
+    from sim.recording import record_run
+    from sim.trials import make_trials
+
+    world = options.world_config(args)
+    coupling = options.coupling_config(args)
+    task = task_config(args)
+    if args.trials < 1:
+        raise ParameterError(f"The '--trials' option must be at least 1; got {args.trials}.")
+    if args.network:
+        net = load_network(args.network)
+    else:
+        if args.nodes < 1:
+            raise ParameterError(f"The '--nodes' option must be at least 1; got {args.nodes}.")
+        if not 0 <= args.k <= args.nodes:
+            raise ParameterError(f"The '--k' option must be in 0..{args.nodes} (--nodes); got {args.k}.")
+        net = random_network(args.nodes, args.k, rng=args.seed)
+        net.metadata["seed"] = args.seed
+    net = net.with_roles(inputs=coupling.input_nodes, outputs=coupling.output_nodes) if not net.inputs else net
+    coupling.check(net.n)
+    specs = make_trials(args.trials, task, net.n, args.seed)
+    with options.progress(args, len(specs), "recording trials", unit="trials") as bar:
+        path, summary = record_run(net, specs, args.out, coupling=coupling, world=world, task=task, seed=args.seed,
+                                   overwrite=args.force, progress=bar.update)
+    options.say(args, f"{'trial':>5} {'E':>7} {'photo':>7} {'anti':>7}")
+    for r in summary:
+        options.say(args, f"{r['trial']:>5} {r['error']:7.3f} {r['phototaxis']:7.3f} {r['antiphototaxis']:7.3f}")
+    errs = np.array([r["error"] for r in summary])
+    options.say(args, f"median E {np.median(errs):.3f} over {len(summary)} trials x {task.steps} steps -> {path}")
+    return 0
