@@ -58,6 +58,8 @@ class CampaignResult:
     failed: dict[int, str]
     out: Path
     summary: str
+    reused: int = 0
+    """Finished runs found in the directory and kept (not computed again) by this invocation."""
 
 
 def _run_one(config_dict: dict, seed: int, run_dir: str, run_id: int, record: bool) -> dict:
@@ -65,8 +67,18 @@ def _run_one(config_dict: dict, seed: int, run_dir: str, run_id: int, record: bo
     return design_run(DesignConfig.from_dict(config_dict), seed, run_dir, record=record, run_id=run_id)
 
 
-def dask_client(scheduler: str | None, workers: int):
-    """A Dask client: on the scheduler at ``scheduler`` (clear error within seconds if unreachable), else on a new LocalCluster of ``workers`` processes; returns (client, cluster or None)."""
+def dask_client(scheduler: str | None, workers: int, *, dashboard: bool = False):
+    """A Dask client and its cluster (None on an existing scheduler).
+
+    On the scheduler at ``scheduler`` (a clear error within seconds if it is unreachable), else on a new
+    LocalCluster of ``workers`` processes that listens on 127.0.0.1 only.  Its dashboard is served (on
+    127.0.0.1, a free port) only when ``dashboard`` is true, which needs bokeh (the ``dashboard`` extra).
+    The worker processes ignore SIGINT: Ctrl-C reaches this process alone, which stops the work and
+    closes the cluster, instead of every worker printing a traceback.
+    """
+    import signal
+    import threading
+
     from dask.distributed import Client, LocalCluster
 
     logging.getLogger("distributed").setLevel(logging.WARNING)  # dask's INFO chatter is not for users
@@ -76,7 +88,24 @@ def dask_client(scheduler: str | None, workers: int):
             return Client(scheduler, timeout="5s"), None
         except (OSError, TimeoutError) as exc:
             raise SchedulerError(f"The 'scheduler' address {scheduler!r} cannot be reached: {exc}.") from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.WARNING)  # ":0": a free port (None does not disable it, dask/distributed#8136)
+    if dashboard:
+        try:
+            import bokeh  # noqa: F401
+        except ImportError:
+            raise ParameterError("The Dask dashboard needs bokeh: pip install 'bnrobotics[dashboard]' (or run without the dashboard).") from None
+    # the scheduler always starts an HTTP server (health, metrics); "127.0.0.1:0": loopback only, a free port
+    kwargs = dict(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                  dashboard_address="127.0.0.1:0", worker_dashboard_address=None,
+                  scheduler_kwargs={"dashboard": bool(dashboard)}, silence_logs=logging.WARNING)
+    main_thread = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None  # inherited by the spawned workers
+    try:
+        cluster = LocalCluster(**kwargs)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGINT, old)
+    if dashboard:
+        log.warning("Dask dashboard: %s", cluster.dashboard_link)
     return Client(cluster), cluster
 
 
@@ -105,6 +134,7 @@ def run_campaign(
     scheduler: str | None = None,
     record: bool = True,
     progress: Callable[[int, dict | None], None] | None = None,
+    dashboard: bool = False,
 ) -> CampaignResult:
     """Run (or resume) a campaign of ``runs`` designs into ``out``.
 
@@ -116,6 +146,8 @@ def run_campaign(
         Address of an existing Dask scheduler (``tcp://host:8786``); overrides ``workers``.
     progress : callable, optional
         Called as ``progress(run_id, result_or_None)`` when a run finishes (None when it failed).
+    dashboard : bool, default=False
+        Serve the LocalCluster's Dask dashboard on 127.0.0.1 (needs bokeh); see :func:`dask_client`.
     """
     if not isinstance(runs, int) or runs < 1:
         raise ParameterError(f"The 'runs' parameter must be a positive int; got {runs!r}.")
@@ -144,7 +176,7 @@ def run_campaign(
     elif todo:
         from dask.distributed import as_completed
 
-        client, cluster = dask_client(scheduler, workers)
+        client, cluster = dask_client(scheduler, workers, dashboard=dashboard)
         try:
             futures = {
                 client.submit(_run_one, cfg, seeds[i], str(out / "runs" / f"run_{i:03d}"), i, record, key=f"bnrobot-run-{seed}-{i}", retries=1, pure=False): i
@@ -166,7 +198,9 @@ def run_campaign(
             client.close()
             if cluster is not None:
                 cluster.close()
-    return summarise(out, runs, failed)
+    result = summarise(out, runs, failed)
+    result.reused = runs - len(todo)
+    return result
 
 
 def campaign_tables(out: str | os.PathLike, runs: int) -> tuple[pd.DataFrame, pd.DataFrame]:

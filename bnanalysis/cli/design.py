@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from bnanalysis.cli import options
@@ -89,9 +90,18 @@ def cmd_campaign(args) -> int:
 
     try:
         result = run_campaign(cfg, args.out, runs=args.runs, seed=args.seed, workers=args.workers,
-                              scheduler=args.scheduler, progress=progress)
+                              scheduler=args.scheduler, progress=progress, dashboard=args.dashboard)
+    except KeyboardInterrupt:
+        bar.close()
+        done = len(list(Path(args.out).glob("runs/run_*/result.json")))
+        print(f"bnrobot campaign: interrupted; {done} of {args.runs} runs are finished and kept in {args.out}; "
+              "run the same command again to resume", file=sys.stderr)
+        return 130
     finally:
         bar.close()
+    if result.reused:
+        options.say(args, f"resumed: reused {result.reused} finished run{'s' if result.reused != 1 else ''} in {args.out}, "
+                    f"computed {args.runs - result.reused - len(result.failed)}")
     options.say(args, result.summary)
     options.say(args, f"tables and Figure 4 in {args.out}")
     return 1 if result.failed else 0

@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
+import os
 import sys
 import time
 from pathlib import Path
@@ -225,10 +226,12 @@ def add_sets(p, test: bool = False) -> None:
 
 
 def add_dask(p, default_workers: int = 2) -> None:
-    """``--workers`` and ``--scheduler``: where parallel work runs."""
+    """``--workers``, ``--scheduler`` and ``--dashboard``: where parallel work runs (a LocalCluster on 127.0.0.1)."""
     p.add_argument("--workers", type=int, default=default_workers,
                    help=f"Dask LocalCluster worker processes (default {default_workers}; 0 = in this process)")
     p.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    p.add_argument("--dashboard", action="store_true",
+                   help="serve the Dask dashboard on 127.0.0.1 (needs bokeh: pip install 'bnrobotics[dashboard]')")
 
 
 # ----------------------------------------------------------------------------- progress
@@ -295,9 +298,22 @@ def _isatty(stream) -> bool:
         return False
 
 
+PROGRESS_SECONDS_ENV = "BNROBOT_PROGRESS_SECONDS"
+"""Environment variable: seconds between two progress lines when stderr is not a terminal (default 5)."""
+
+
 def progress(args, total: int, desc: str, unit: str = "it") -> Progress:
-    """The :class:`Progress` of a command (off with ``-q/--quiet``)."""
-    return Progress(total, desc, quiet=getattr(args, "quiet", False), command=getattr(args, "command", "") or "", unit=unit)
+    """The :class:`Progress` of a command (off with ``-q/--quiet``).
+
+    When stderr is not a terminal, a line every ``$BNROBOT_PROGRESS_SECONDS`` seconds (default 5).
+    """
+    try:
+        interval = float(os.environ.get(PROGRESS_SECONDS_ENV, "5"))
+    except ValueError:
+        raise ParameterError(f"The {PROGRESS_SECONDS_ENV} environment variable must be a number of seconds; "
+                             f"got {os.environ[PROGRESS_SECONDS_ENV]!r}.") from None
+    return Progress(total, desc, quiet=getattr(args, "quiet", False), command=getattr(args, "command", "") or "",
+                    unit=unit, interval=interval)
 
 
 def say(args, *parts, **kwargs) -> None:

@@ -113,7 +113,7 @@ def cmd_landscape(args) -> int:
     if args.walks:
         wbar = options.progress(args, len(nets) * args.walks * (2 if args.neutral_steps != 0 else 1), "walks")
         st = walk_study(nets, out / "walks", config=cfg, walks=args.walks, steps=args.walk_steps, neutral_steps=args.neutral_steps,
-                        max_lag=args.max_lag, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
+                        max_lag=args.max_lag, seed=args.seed, workers=args.workers, scheduler=args.scheduler, dashboard=args.dashboard,
                         progress=lambda k, r: wbar.update(1))
         wbar.close()
         w = st.walks
@@ -172,7 +172,7 @@ def cmd_methods(args) -> int:
     bar = options.progress(args, len(variants) * args.runs, "methods")
     try:
         res = compare_methods(args.out, config=cfg, variants=variants, runs=args.runs, seed=args.seed, workers=args.workers,
-                              scheduler=args.scheduler, progress=lambda v, i, r: bar.update(1))
+                              scheduler=args.scheduler, dashboard=args.dashboard, progress=lambda v, i, r: bar.update(1))
     finally:
         bar.close()
     methods_figure(res.table, Path(args.out) / "methods.png")

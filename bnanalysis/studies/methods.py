@@ -159,6 +159,7 @@ def compare_methods(
     seed: int = 0,
     workers: int = 2,
     scheduler: str | None = None,
+    dashboard: bool = False,
     record: bool = False,
     progress: Callable[[str, int, dict | None], None] | None = None,
 ) -> MethodComparison:
@@ -176,7 +177,7 @@ def compare_methods(
         Runs per variant.
     seed : int, default=0
         Campaign seed, the same for every variant.
-    workers, scheduler : see :func:`design.campaign.run_campaign`.
+    workers, scheduler, dashboard : see :func:`design.campaign.run_campaign`.
     record : bool, default=False
         Also record each final network's training and test trials to MCAP (slower, larger).
     progress : callable, optional
@@ -200,7 +201,7 @@ def compare_methods(
         name = variant_name(method, move)
         cb = (lambda i, res, _n=name: progress(_n, i, res)) if progress else None
         run_campaign(base.replace(method=method, move=move), out / name, runs=runs, seed=seed, workers=workers,
-                     scheduler=scheduler, record=record, progress=cb)
+                     scheduler=scheduler, record=record, progress=cb, dashboard=dashboard)
         campaigns[name] = out / name
     table = method_table(out, vs, runs)
     for ext in ("csv", "parquet"):

@@ -114,6 +114,7 @@ def walk_study(
     tolerance: float = NEUTRAL_TOLERANCE,
     workers: int = 2,
     scheduler: str | None = None,
+    dashboard: bool = False,
     figures: bool = True,
     progress: Callable[[str, dict | None], None] | None = None,
 ) -> WalkStudy:
@@ -139,6 +140,8 @@ def walk_study(
         Dask LocalCluster worker processes; 0 runs in this process.
     scheduler : str, optional
         Address of a running Dask scheduler (overrides ``workers``).
+    dashboard : bool, default=False
+        Serve the LocalCluster's Dask dashboard on 127.0.0.1 (needs bokeh).
     progress : callable, optional
         ``progress(key, result_or_None)`` after each walk.
 
@@ -203,7 +206,7 @@ def walk_study(
     elif tasks:
         from dask.distributed import as_completed
 
-        client, cluster = dask_client(scheduler, workers)
+        client, cluster = dask_client(scheduler, workers, dashboard=dashboard)
         try:
             futs = {client.submit(_walk_task, *args, key=f"bnrobot-walk-{seed}-{key}", pure=False, retries=1): (key, path, meta)
                     for key, path, meta, args in tasks}

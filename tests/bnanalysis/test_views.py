@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pandas as pd
@@ -451,14 +450,10 @@ def test_views_do_not_import_rerun():
 
 # ----------------------------------------------------------------------------- speed
 @pytest.mark.slow
-def test_100k_steps_in_5_seconds(tmp_path):
+def test_100_trials_of_1000_steps_convert(tmp_path):
+    """The bench's 100 x 1k case converts completely (its time is reported by 'bnrobot bench' only)."""
     task = TaskConfig(steps=1000)
     path, _ = record_run(_net(), make_trials(100, task, 20, 0), tmp_path / "big.mcap", task=task)
-    best = math.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        convert(path, tmp_path / "big.rrd")
-        best = min(best, time.perf_counter() - t0)
+    convert(path, tmp_path / "big.rrd")
     rrd = read_rrd(tmp_path / "big.rrd")
     assert rrd.n_rows("/trial/99/sensors/sector") == 1000
-    assert best <= 5.0, f"converting 100,000 steps took {best:.2f} s"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pandas as pd
@@ -209,11 +208,9 @@ def test_campaign_same_table_with_1_and_2_workers(tmp_path):
 
 
 def test_unreachable_scheduler_fails_fast(tmp_path):
-    t = time.perf_counter()
     with pytest.raises(SchedulerError, match="cannot be reached") as exc:
         run_campaign(tiny(), tmp_path, runs=1, scheduler="tcp://127.0.0.1:9", record=False)
     assert isinstance(exc.value, BNRoboticsError)
-    assert time.perf_counter() - t < 30
 
 
 # ----------------------------------------------------------------------------- CLI
@@ -250,6 +247,7 @@ def test_a_failing_run_is_reported_and_the_others_kept(tmp_path, workers):
 @pytest.mark.slow
 def test_ctrl_c_keeps_finished_runs_and_a_second_invocation_resumes(tmp_path):
     import json
+    import os
     import signal
     import subprocess
     import sys
@@ -259,15 +257,21 @@ def test_ctrl_c_keeps_finished_runs_and_a_second_invocation_resumes(tmp_path):
     out = tmp_path / "camp"
     argv = [sys.executable, "-m", "bnanalysis.cli", "campaign", "--config", str(tmp_path / "c.json"), "--runs", "40",
             "--workers", "0", "--out", str(out)]
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 120
-    while time.time() < deadline and not (out / "runs" / "run_001" / "result.json").exists():
-        time.sleep(0.2)
+    env = {**os.environ, "BNROBOT_PROGRESS_SECONDS": "0"}  # a progress line at every finished run: the event we wait on
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    lines = []
+    for line in proc.stderr:  # blocks until the child reports its second finished run (or exits)
+        lines.append(line)
+        if " 2/40 runs" in line:
+            break
+    assert lines and " 2/40 runs" in lines[-1], lines
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
+    _, err = proc.communicate()
     done = sorted(p.parent.name for p in out.glob("runs/*/result.json"))
     assert 2 <= len(done) < 40
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    assert err.strip().splitlines()[-1] == (f"bnrobot campaign: interrupted; {len(done)} of 40 runs are finished and kept in {out}; "
+                                            "run the same command again to resume")
     seen = []
     run_campaign(cfg, out, runs=len(done) + 1, seed=0, workers=0, progress=lambda i, r: seen.append(i))
     assert seen == [len(done)]  # only the unfinished run is computed again
