@@ -35,8 +35,10 @@ __all__ = [
     "SCENE_UPDATE_SCHEMA",
     "ProtobufSchema",
     "encode_poses_in_frame",
+    "PoseInFrameEncoder",
     "encode_arena_scene",
     "poses_schema",
+    "pose_schema",
     "scene_update_schema",
 ]
 
@@ -92,12 +94,18 @@ def poses_schema() -> ProtobufSchema:
     return _foxglove_schema("PosesInFrame")
 
 
+def pose_schema() -> ProtobufSchema:
+    """The ``foxglove.PoseInFrame`` schema (protobuf ``FileDescriptorSet``) from the foxglove SDK."""
+    return _foxglove_schema("PoseInFrame")
+
+
 def scene_update_schema() -> ProtobufSchema:
     """The ``foxglove.SceneUpdate`` schema (protobuf ``FileDescriptorSet``) from the foxglove SDK."""
     return _foxglove_schema("SceneUpdate")
 
 
 POSES_IN_FRAME_SCHEMA = "foxglove.PosesInFrame"
+POSE_IN_FRAME_SCHEMA = "foxglove.PoseInFrame"
 SCENE_UPDATE_SCHEMA = "foxglove.SceneUpdate"
 
 
@@ -143,6 +151,10 @@ def encode_poses_in_frame(
     import foxglove.messages as fm
 
     head = fm.PosesInFrame(timestamp=_timestamp(time_ns), frame_id=frame_id).encode()
+    return head + _pose_records(x, y, heading).tobytes()
+
+
+def _pose_records(x: np.ndarray, y: np.ndarray, heading: np.ndarray) -> np.ndarray:
     rec = np.empty(len(x), _POSE_RECORD)
     rec[...] = _POSE_TEMPLATE
     rec["x"] = x
@@ -150,7 +162,62 @@ def encode_poses_in_frame(
     half = np.multiply(heading, 0.5)
     rec["qz"] = np.sin(half)
     rec["qw"] = np.cos(half)
-    return head + rec.tobytes()
+    return rec
+
+
+class PoseInFrameEncoder:
+    """Encode planar poses as one ``foxglove.PoseInFrame`` message each, a block at a time.
+
+    ``PoseInFrame`` has the fields of ``PosesInFrame`` with a single ``pose`` (field 3) instead of
+    the repeated ``poses`` (also field 3), so a message is the SDK-encoded head (timestamp and frame
+    id, cached per time stamp) followed by one 42-byte pose record of :func:`encode_poses_in_frame`.
+
+    Parameters
+    ----------
+    frame_id : str, default="arena"
+        The frame the poses are given in.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> [len(m) for m in PoseInFrameEncoder().encode(np.zeros(2), np.zeros(2), np.zeros(2), np.array([0, 100_000_000]))]
+    [51, 57]
+    """
+
+    def __init__(self, frame_id: str = "arena") -> None:
+        self.frame_id = str(frame_id)
+        self._heads: dict[int, bytes] = {}
+
+    def _head(self, time_ns: int) -> bytes:
+        head = self._heads.get(time_ns)
+        if head is None:
+            import foxglove.messages as fm
+
+            if len(self._heads) > 1_000_000:  # a bound for endless recordings
+                self._heads.clear()
+            head = self._heads[time_ns] = fm.PoseInFrame(timestamp=_timestamp(time_ns), frame_id=self.frame_id).encode()
+        return head
+
+    def encode(self, x: np.ndarray, y: np.ndarray, heading: np.ndarray, time_ns: np.ndarray) -> list[bytes]:
+        """One serialized ``foxglove.PoseInFrame`` per pose.
+
+        Parameters
+        ----------
+        x, y : ndarray of shape (n,), dtype=float
+            Positions in metres (``z`` = 0).
+        heading : ndarray of shape (n,), dtype=float
+            Heading in radians, counter-clockwise from +x.
+        time_ns : ndarray of shape (n,), integer
+            Each message's ``timestamp`` in nanoseconds.
+
+        Returns
+        -------
+        list of n bytes
+        """
+        data = _pose_records(x, y, heading).tobytes()
+        w = _POSE_RECORD.itemsize
+        head = self._head
+        return [head(t) + data[i * w : (i + 1) * w] for i, t in enumerate(np.asarray(time_ns).tolist())]
 
 
 def encode_arena_scene(

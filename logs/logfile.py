@@ -33,7 +33,7 @@ from typing import Any, BinaryIO, NamedTuple
 
 import numpy as np
 from mcap.exceptions import EndOfFile, RecordLengthLimitExceeded
-from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
+from mcap.records import Channel, Chunk, Footer, Header, Message, MessageIndex, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 
@@ -86,6 +86,108 @@ def package_version() -> str:
 
 
 # --------------------------------------------------------------------------------------- writing
+_MESSAGE_HEAD = np.dtype(
+    [("opcode", "u1"), ("length", "<u8"), ("channel_id", "<u2"), ("sequence", "<u4"), ("log_time", "<u8"), ("publish_time", "<u8")]
+)  # the fixed part of an MCAP Message record (opcode 0x05), 31 bytes
+_MESSAGE_OPCODE = 0x05
+
+
+class _BulkWriter(Writer):
+    """mcap's :class:`~mcap.writer.Writer` with a path that adds many messages of one channel at once.
+
+    ``Writer.add_message`` costs several microseconds of Python per message; the per-step playback
+    channels (:mod:`logs.playback`) write millions.  :meth:`add_messages` builds the Message records
+    of a whole batch with numpy, appends them to the chunk in progress and updates the chunk's
+    message index and the file's statistics exactly as ``add_message`` would.  That needs the
+    writer's (name-mangled) chunk state; if a future mcap release renames it, :meth:`add_messages`
+    falls back to one ``add_message`` call per message, so the file is the same either way (tests
+    compare both paths).
+    """
+
+    _STATE = ("_Writer__chunk_builder", "_Writer__statistics", "_Writer__chunk_size")
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.bulk = all(hasattr(self, a) for a in self._STATE) and hasattr(self, "_Writer__maybe_finalize_chunk")
+        if self.bulk:
+            cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
+            self.bulk = cb is not None and all(
+                hasattr(cb, a) for a in ("record_writer", "message_indices", "num_messages", "message_start_time")
+            )
+
+    def add_messages(self, channel_id: int, log_times: np.ndarray, payloads: np.ndarray | list[bytes], sequence0: int) -> None:
+        """Add ``len(log_times)`` messages of one channel (``publish_time = log_time``).
+
+        ``payloads`` is either a 2-D uint8 array (one fixed-length payload per row) or a list of bytes;
+        sequence numbers are ``sequence0, sequence0 + 1, ...``.
+        """
+        n = len(log_times)
+        if n == 0:
+            return
+        log_times = np.asarray(log_times, dtype=np.uint64)
+        fixed = isinstance(payloads, np.ndarray)
+        if not self.bulk:
+            for i in range(n):
+                data = payloads[i].tobytes() if fixed else payloads[i]
+                self.add_message(channel_id, int(log_times[i]), data, int(log_times[i]), sequence0 + i)
+            return
+        size_limit = self._Writer__chunk_size  # type: ignore[attr-defined]
+        lengths = np.full(n, payloads.shape[1], np.int64) if fixed else np.fromiter(map(len, payloads), np.int64, n)
+        record = lengths + _MESSAGE_HEAD.itemsize
+        start = 0
+        while start < n:  # fill the chunk in progress up to its size, as add_message would
+            cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
+            room = size_limit - cb.count
+            ends = np.cumsum(record[start:])
+            stop = start + max(1, int(np.searchsorted(ends, room, side="right")) + 1)
+            stop = min(stop, n)
+            self._append(cb, channel_id, log_times[start:stop], payloads[start:stop], lengths[start:stop], sequence0 + start)
+            self._Writer__maybe_finalize_chunk()  # type: ignore[attr-defined]
+            start = stop
+
+    def _append(self, cb: Any, channel_id: int, times: np.ndarray, payloads: Any, lengths: np.ndarray, seq0: int) -> None:
+        k = len(times)
+        head = np.empty(k, _MESSAGE_HEAD)
+        head["opcode"] = _MESSAGE_OPCODE
+        head["length"] = lengths + (_MESSAGE_HEAD.itemsize - 9)
+        head["channel_id"] = channel_id
+        head["sequence"] = np.arange(seq0, seq0 + k, dtype=np.uint64) & 0xFFFFFFFF
+        head["log_time"] = times
+        head["publish_time"] = times
+        if isinstance(payloads, np.ndarray):
+            rec = np.empty((k, _MESSAGE_HEAD.itemsize + payloads.shape[1]), np.uint8)
+            rec[:, : _MESSAGE_HEAD.itemsize] = head.view(np.uint8).reshape(k, -1)
+            rec[:, _MESSAGE_HEAD.itemsize :] = payloads
+            data = rec.tobytes()
+        else:
+            hb = head.tobytes()
+            w = _MESSAGE_HEAD.itemsize
+            data = b"".join([part for i in range(k) for part in (hb[i * w : (i + 1) * w], payloads[i])])
+        offset0 = cb.count
+        offsets = offset0 + np.concatenate(([0], np.cumsum(lengths[:-1] + _MESSAGE_HEAD.itemsize)))
+        cb.record_writer.write(data)
+        t_min, t_max = int(times.min()), int(times.max())
+        if cb.num_messages == 0:
+            cb.message_start_time = t_min
+            cb.message_end_time = t_max
+        else:
+            cb.message_start_time = min(cb.message_start_time, t_min)
+            cb.message_end_time = max(cb.message_end_time, t_max)
+        index = cb.message_indices.get(channel_id)
+        if not index:
+            index = cb.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+        index.records.extend(zip(times.tolist(), offsets.tolist()))
+        cb.num_messages += k
+        st = self._Writer__statistics  # type: ignore[attr-defined]
+        if st.message_count == 0:
+            st.message_start_time = t_min
+        else:
+            st.message_start_time = min(st.message_start_time, t_min)
+        st.message_end_time = max(st.message_end_time, t_max)
+        st.channel_message_counts[channel_id] += k
+        st.message_count += k
+
+
 @dataclass
 class _OpenChannel:
     id: int
@@ -163,7 +265,7 @@ class LogWriter:
         self._keep_partial = keep_partial
         self.partial_path = partial_path(self.path)
         self._file = open(self.partial_path, "wb")
-        self._writer = Writer(
+        self._writer = _BulkWriter(
             self._file,
             chunk_size=int(chunk_size),
             compression=COMPRESSIONS[compression],
@@ -173,6 +275,7 @@ class LogWriter:
         self._writer.add_metadata("bnrobotics.log", start_info)
         self._file.flush()
         self._channels: dict[str, _OpenChannel] = {}
+        self._schemas: dict[tuple[str, str, bytes], int] = {}
         self._closed = False
 
     # -- context manager
@@ -197,6 +300,14 @@ class LogWriter:
         return topic in self._channels
 
     # -- channels
+    def _schema(self, name: str, encoding: str, data: bytes) -> int:
+        """The id of a schema record, registered once per distinct (name, encoding, data)."""
+        key = (name, encoding, bytes(data))
+        sid = self._schemas.get(key)
+        if sid is None:
+            sid = self._schemas[key] = self._writer.register_schema(name, encoding, key[2])
+        return sid
+
     def _check_new(self, topic: str) -> None:
         if self._closed:
             raise RecordingError(f"The log '{self.path}' is closed.")
@@ -233,9 +344,7 @@ class LogWriter:
         """
         self._check_new(topic)
         dt = little_endian(dtype)
-        schema_id = self._writer.register_schema(
-            schema_name, DTYPE_SCHEMA_ENCODING, json.dumps(dtype_to_json(dt)).encode()
-        )
+        schema_id = self._schema(schema_name, DTYPE_SCHEMA_ENCODING, json.dumps(dtype_to_json(dt)).encode())
         cid = self._writer.register_channel(topic, BLOCK_ENCODING, schema_id, dict(metadata or {}))
         self._channels[topic] = _OpenChannel(cid, "table", dt)
         return dt
@@ -264,14 +373,14 @@ class LogWriter:
         self._check_new(topic)
         name = schema_name or "bnrobotics" + topic.replace("/", ".")
         data = json_dumps(dict(schema) if schema is not None else {"type": "object"}, name="schema").encode()
-        schema_id = self._writer.register_schema(name, "jsonschema", data)
+        schema_id = self._schema(name, "jsonschema", data)
         cid = self._writer.register_channel(topic, "json", schema_id, dict(metadata or {}))
         self._channels[topic] = _OpenChannel(cid, "json")
 
     def add_protobuf(self, topic: str, schema: ProtobufSchema, *, metadata: Mapping[str, str] | None = None) -> None:
         """Add a protobuf channel, e.g. ``foxglove.PosesInFrame`` (see :mod:`logs.foxglove_encoding`)."""
         self._check_new(topic)
-        schema_id = self._writer.register_schema(schema.name, schema.encoding, schema.data)
+        schema_id = self._schema(schema.name, schema.encoding, schema.data)
         cid = self._writer.register_channel(topic, "protobuf", schema_id, dict(metadata or {}))
         self._channels[topic] = _OpenChannel(cid, "raw")
 
@@ -315,6 +424,26 @@ class LogWriter:
         """Write already-encoded bytes (e.g. a protobuf message) as one message."""
         ch = self._channel(topic, "raw")
         self._add(ch, data, int(log_time))
+
+    def write_messages(self, topic: str, payloads: np.ndarray | list[bytes], log_times: np.ndarray) -> None:
+        """Write many already-encoded messages of one channel at once (``publish_time = log_time``).
+
+        Parameters
+        ----------
+        topic : str
+            An added JSON or protobuf channel.
+        payloads : ndarray of shape (n, L), dtype=uint8, or list of n bytes
+            The messages: one fixed-length payload per row, or any bytes.
+        log_times : ndarray of shape (n,), integer
+            Message times in nanoseconds.
+        """
+        ch = self._channel(topic, "raw")
+        if len(payloads) != len(log_times):
+            raise ParameterError(
+                f"The 'payloads' and 'log_times' parameters must have the same length; got {len(payloads)} and {len(log_times)}."
+            )
+        self._writer.add_messages(ch.id, log_times, payloads, ch.count)
+        ch.count += len(log_times)
 
     def flush(self) -> None:
         """Finish the chunk in progress and hand everything written so far to the operating system."""

@@ -7,6 +7,8 @@ See ``docs/log-format.md`` for the channels and exactly what a step row holds.  
 * ``/steps`` (block table, :func:`step_dtype`): one row per trial and step.
 * ``/trials`` (JSON, one message per trial): the trial's spec and its error E.
 * ``/trial/<i>/poses`` (``foxglove.PosesInFrame``): the poses of trial *i*, one message per block.
+* ``/trial/<i>/pose`` (``foxglove.PoseInFrame``) and ``/trial/<i>/state`` (JSON ``bnrobotics.StepState``):
+  one message per step of trial *i*, for playback in Foxglove (:mod:`logs.playback`).
 * ``/arena`` (``foxglove.SceneUpdate``, optional): the walls and the light.
 
 Time stamps are simulated time within the trial, ``step * dt`` in nanoseconds, so all trials
@@ -15,6 +17,7 @@ share one time axis in Foxglove.
 
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Mapping, Sequence
 from functools import cached_property
@@ -27,13 +30,16 @@ import pandas as pd
 
 from logs.errors import ParameterError, RecordingError
 from logs.foxglove_encoding import (
+    PoseInFrameEncoder,
     encode_arena_scene,
     encode_poses_in_frame,
+    pose_schema,
     poses_schema,
     scene_update_schema,
 )
 from logs.jsonable import json_dumps
 from logs.logfile import LogFile, LogWriter, package_version, read_log
+from logs.playback import STATE_SCHEMA_NAME, StateEncoder, node_names_of, pose_topic_of, state_schema, state_topic_of
 
 __all__ = [
     "STEP_FIELDS",
@@ -44,6 +50,7 @@ __all__ = [
     "TRIALS_TOPIC",
     "SCENE_TOPIC",
     "STEP_SCHEMA",
+    "PLAYBACK_AUTO_STEPS",
     "pose_topic",
     "step_dtype",
     "pack_states",
@@ -61,6 +68,12 @@ TRIALS_TOPIC = "/trials"
 SCENE_TOPIC = "/arena"
 STEP_SCHEMA = "bnrobotics.RunStep"
 KIND = "run"
+
+PLAYBACK_AUTO_STEPS = 1_000_000
+"""With ``playback=None`` (the default), trials get per-step playback channels while fewer than this
+many step rows have been given them (a trial that starts below the limit gets all of its steps)."""
+
+_log = logging.getLogger(__name__)
 
 STEP_FIELDS = ("trial", "step", "pos_x", "pos_y", "heading", "sector", "sound", "left", "right", "score")
 """Scalar fields of a step row, in order; the packed BN state ``state`` follows."""
@@ -253,6 +266,15 @@ def step_rows(
     return rows
 
 
+def _trial_segments(rows: np.ndarray) -> list[np.ndarray]:
+    """``rows`` split where the trial index changes."""
+    trial = rows["trial"]
+    if trial[0] == trial[-1] and (trial == trial[0]).all():
+        return [rows]
+    bounds = [0, *(np.flatnonzero(trial[1:] != trial[:-1]) + 1).tolist(), len(rows)]
+    return [rows[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+
+
 def _n_nodes_from(network: Mapping[str, Any], n_nodes: int | None) -> int:
     if n_nodes is not None:
         step_dtype(n_nodes)  # validates
@@ -302,8 +324,16 @@ class RunWriter:
         Whether to write the Foxglove ``/trial/<i>/poses`` channels.
     pose_stride : int, default=1
         Write the pose of every ``pose_stride``-th step (steps 1, 1 + stride, ...) on the Foxglove
-        channels; the exact poses of every step are in ``/steps`` regardless.  The pose channels are
-        about half of the writing time, so a stride of 5 nearly doubles the write rate.
+        ``/trial/<i>/poses`` channels; the exact poses of every step are in ``/steps`` regardless.
+        The pose channels are about half of the block-writing time, so a stride of 5 nearly doubles
+        the write rate without playback.
+    playback : bool or None, default=None
+        Whether each trial gets the per-step Foxglove playback channels ``/trial/<i>/pose`` and
+        ``/trial/<i>/state`` (:mod:`logs.playback`).  ``None``: the trials that start while fewer than
+        ``playback_limit`` rows have playback get it, the later ones not (a very large recording
+        stays fast to write); ``True``: every trial; ``False``: none.
+    playback_limit : int, default=PLAYBACK_AUTO_STEPS
+        The size limit of ``playback=None``, in step rows.
     arena : sequence of 4 floats, optional
         ``(xmin, ymin, xmax, ymax)`` of the walls; with it a ``/arena`` SceneUpdate is written.
     light : sequence of 2 floats, optional
@@ -347,6 +377,8 @@ class RunWriter:
         block_size: int = 1000,
         poses: bool = True,
         pose_stride: int = 1,
+        playback: bool | None = None,
+        playback_limit: int = PLAYBACK_AUTO_STEPS,
         arena: Sequence[float] | None = None,
         light: Sequence[float] | None = None,
         compression: str = "lz4",
@@ -365,6 +397,12 @@ class RunWriter:
         if isinstance(pose_stride, bool) or not isinstance(pose_stride, (int, np.integer)) or pose_stride < 1:
             raise ParameterError(f"The 'pose_stride' parameter must be a positive integer; got {pose_stride!r}.")
         self.pose_stride = int(pose_stride)
+        if playback not in (None, True, False):
+            raise ParameterError(f"The 'playback' parameter must be True, False or None (automatic); got {playback!r}.")
+        if isinstance(playback_limit, bool) or not isinstance(playback_limit, (int, np.integer)) or playback_limit < 0:
+            raise ParameterError(f"The 'playback_limit' parameter must be a non-negative integer; got {playback_limit!r}.")
+        self.playback = playback
+        self.playback_limit = int(playback_limit)
         arena_t = _check_pair("arena", arena, 4)
         light_t = _check_pair("light", light, 2)
         self.dt = float(dt)
@@ -396,12 +434,20 @@ class RunWriter:
                 log.write_message(SCENE_TOPIC, encode_arena_scene(arena_t, light_t))
             if self._poses:
                 self._pose_schema = poses_schema()
+            if playback is not False:
+                self._pose1_schema = pose_schema()
+                self._state_schema = state_schema(node_names_of(dict(network), self.n_nodes))
+                self._pose_encoder = PoseInFrameEncoder("arena")
+                self._state_encoder = StateEncoder(node_names_of(dict(network), self.n_nodes))
             log.flush()  # the run description is on disk before any step
         except BaseException as exc:
             self._log.abort(f"{type(exc).__name__}: {exc}", keep=False)
             raise
         self._rows = 0
         self._trials = 0
+        self._playback_rows = 0
+        self._playback_trials: set[int] = set()
+        self._plain_trials: set[int] = set()
 
     # -- context manager
     def __enter__(self) -> RunWriter:
@@ -427,6 +473,11 @@ class RunWriter:
         """Step rows written so far."""
         return self._rows
 
+    @property
+    def playback_trials(self) -> list[int]:
+        """The trials that have per-step playback channels, sorted."""
+        return sorted(self._playback_trials)
+
     def write_steps(self, block: np.ndarray) -> None:
         """Write step rows (any number, any trials) as ``/steps`` blocks of at most ``block_size`` rows.
 
@@ -451,28 +502,56 @@ class RunWriter:
             sub = block[start : start + bs]
             t0 = int(sub["step"][0]) * self.dt_ns
             log.write_block(STEPS_TOPIC, sub, log_time=t0)
-            if self._poses:
-                self._write_poses(sub)
+            if self._poses or self.playback is not False:
+                for seg in _trial_segments(sub):
+                    if self._poses:
+                        self._write_poses(seg)
+                    if self._wants_playback(int(seg["trial"][0]), len(seg)):
+                        self._write_playback(seg)
             self._rows += len(sub)
 
-    def _write_poses(self, sub: np.ndarray) -> None:
-        trial = sub["trial"]
-        if trial[0] == trial[-1] and (trial == trial[0]).all():
-            bounds = [0, len(sub)]
-        else:
-            bounds = [0, *(np.flatnonzero(trial[1:] != trial[:-1]) + 1).tolist(), len(sub)]
-        for a, b in zip(bounds[:-1], bounds[1:]):
-            seg = sub[a:b]
-            if self.pose_stride > 1:
-                seg = seg[(seg["step"] - 1) % self.pose_stride == 0]
-                if not len(seg):
-                    continue
-            topic = pose_topic(seg["trial"][0])
-            if not self._log.has_channel(topic):
-                self._log.add_protobuf(topic, self._pose_schema)
-            t0 = int(seg["step"][0]) * self.dt_ns
-            data = encode_poses_in_frame(seg["pos_x"], seg["pos_y"], seg["heading"], time_ns=t0, frame_id="arena")
-            self._log.write_message(topic, data, log_time=t0)
+    def _wants_playback(self, trial: int, n: int) -> bool:
+        if self.playback is False:
+            return False
+        if trial in self._playback_trials:
+            self._playback_rows += n
+            return True
+        if trial in self._plain_trials:
+            return False
+        if self.playback is None and self._playback_rows >= self.playback_limit:
+            if not self._plain_trials:
+                _log.info(
+                    "playback channels stop at trial %d: %d step rows have them (playback_limit=%d; "
+                    "pass playback=True to give every trial its channels)", trial, self._playback_rows, self.playback_limit,
+                )
+            self._plain_trials.add(trial)
+            return False
+        self._playback_trials.add(trial)
+        self._playback_rows += n
+        return True
+
+    def _write_playback(self, seg: np.ndarray) -> None:
+        trial = int(seg["trial"][0])
+        pose_topic, state_topic = pose_topic_of(trial), state_topic_of(trial)
+        log = self._log
+        if not log.has_channel(state_topic):
+            log.add_protobuf(pose_topic, self._pose1_schema)
+            log.add_json(state_topic, self._state_schema, schema_name=STATE_SCHEMA_NAME)
+        times = seg["step"].astype(np.uint64) * np.uint64(self.dt_ns)
+        log.write_messages(pose_topic, self._pose_encoder.encode(seg["pos_x"], seg["pos_y"], seg["heading"], times), times)
+        log.write_messages(state_topic, self._state_encoder.encode(seg), times)
+
+    def _write_poses(self, seg: np.ndarray) -> None:
+        if self.pose_stride > 1:
+            seg = seg[(seg["step"] - 1) % self.pose_stride == 0]
+            if not len(seg):
+                return
+        topic = pose_topic(seg["trial"][0])
+        if not self._log.has_channel(topic):
+            self._log.add_protobuf(topic, self._pose_schema)
+        t0 = int(seg["step"][0]) * self.dt_ns
+        data = encode_poses_in_frame(seg["pos_x"], seg["pos_y"], seg["heading"], time_ns=t0, frame_id="arena")
+        self._log.write_message(topic, data, log_time=t0)
 
     def write_trial(self, row: Mapping[str, Any]) -> None:
         """Write one trial's row on ``/trials``: its spec and error E.

@@ -183,11 +183,16 @@ def test_arena_scene(tmp_path, network):
 
 def test_no_pose_channels_when_disabled(tmp_path, steps_factory, network):
     rows, _ = steps_factory(1, 10, 20)
-    with RunWriter(tmp_path / "r.mcap", meta={}, network=network, poses=False) as w:
+    with RunWriter(tmp_path / "r.mcap", meta={}, network=network, poses=False, playback=False) as w:
         w.write_steps(rows)
     with open(tmp_path / "r.mcap", "rb") as f:
         topics = {c.topic for c in make_reader(f).get_summary().channels.values()}
     assert topics == {"/meta", "/network", "/steps", "/trials"}
+    with RunWriter(tmp_path / "p.mcap", meta={}, network=network, poses=False) as w:
+        w.write_steps(rows)
+    with open(tmp_path / "p.mcap", "rb") as f:
+        topics = {c.topic for c in make_reader(f).get_summary().channels.values()}
+    assert topics == {"/meta", "/network", "/steps", "/trials", "/trial/0/pose", "/trial/0/state"}
 
 
 @pytest.mark.parametrize("n", [0, 1])
