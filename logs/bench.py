@@ -17,7 +17,7 @@ import numpy as np
 from logs.errors import ParameterError
 from logs.run import RunWriter, pack_states, read_run, step_dtype
 
-__all__ = ["synthetic_steps", "measure_mcap"]
+__all__ = ["synthetic_steps", "measure_mcap", "measure_playback"]
 
 
 def synthetic_steps(n_steps: int, n_nodes: int = 20, *, steps_per_trial: int = 1000, rng: Any = 0) -> np.ndarray:
@@ -65,6 +65,7 @@ def measure_mcap(
     compression: str = "lz4",
     poses: bool = True,
     pose_stride: int = 1,
+    playback: bool | None = False,
     repeats: int = 3,
 ) -> dict[str, float]:
     """Time writing ``n_steps`` step rows to a run recording and reading it back into DataFrames.
@@ -90,6 +91,9 @@ def measure_mcap(
         Whether the Foxglove pose channels are written.
     pose_stride : int, default=1
         Steps between poses on the Foxglove channels.
+    playback : bool or None, default=False
+        The writer's ``playback`` switch (per-step Foxglove channels); off by default here, so
+        that this measures the block tables (see :func:`measure_playback` for their cost).
     repeats : int, default=3
         The best of this many runs is reported.
 
@@ -112,7 +116,7 @@ def measure_mcap(
                 path.unlink()
             t = time.perf_counter()
             with RunWriter(path, meta={"bench": True}, network=network, compression=compression, poses=poses, pose_stride=pose_stride,
-                           block_size=block_size, arena=(0, 0, 1, 1), light=(1, 1)) as w:
+                           playback=playback, block_size=block_size, arena=(0, 0, 1, 1), light=(1, 1)) as w:
                 for b in blocks:
                     w.write_steps(b)
             write_s = min(write_s, time.perf_counter() - t)
@@ -131,4 +135,50 @@ def measure_mcap(
         "read_steps_per_s": n_steps / read_s,
         "file_bytes": float(size),
         "bytes_per_step": size / n_steps,
+    }
+
+
+def measure_playback(
+    n_steps: int = 200_000,
+    n_nodes: int = 20,
+    tmpdir: str | os.PathLike[str] | None = None,
+    *,
+    repeats: int = 3,
+) -> dict[str, float]:
+    """Steps/s written with and without the per-step playback channels, measured in the same run.
+
+    The two settings are timed alternately (``repeats`` times each, best kept) on the same
+    synthetic rows (100 trials of 1000 steps per 100,000 rows), so their ratio does not depend on
+    how busy the machine is.
+
+    Returns
+    -------
+    dict
+        ``with_steps_per_s``, ``without_steps_per_s``, ``slowdown`` (without / with),
+        ``with_bytes_per_step``, ``without_bytes_per_step``, ``n_steps``.
+    """
+    if n_steps < 1 or repeats < 1:
+        raise ParameterError(f"The 'n_steps' and 'repeats' parameters must be positive; got {n_steps}, {repeats}.")
+    rows = synthetic_steps(n_steps, n_nodes)
+    blocks = [rows[i : i + 1000] for i in range(0, n_steps, 1000)]
+    best = {True: float("inf"), False: float("inf")}
+    size = {True: 0, False: 0}
+    with tempfile.TemporaryDirectory(dir=tmpdir) as d:
+        for _ in range(repeats):
+            for playback in (True, False):
+                path = Path(d) / f"bench-{playback}.mcap"
+                t = time.perf_counter()
+                with RunWriter(path, meta={"bench": True}, network={"n": n_nodes}, overwrite=True, playback=playback,
+                               arena=(0, 0, 1, 1), light=(1, 1)) as w:
+                    for b in blocks:
+                        w.write_steps(b)
+                best[playback] = min(best[playback], time.perf_counter() - t)
+                size[playback] = path.stat().st_size
+    return {
+        "n_steps": float(n_steps),
+        "with_steps_per_s": n_steps / best[True],
+        "without_steps_per_s": n_steps / best[False],
+        "slowdown": best[True] / best[False],
+        "with_bytes_per_step": size[True] / n_steps,
+        "without_bytes_per_step": size[False] / n_steps,
     }

@@ -165,12 +165,32 @@ def _pose_records(x: np.ndarray, y: np.ndarray, heading: np.ndarray) -> np.ndarr
     return rec
 
 
+def _varints(values: np.ndarray, tag: int) -> tuple[np.ndarray, np.ndarray]:
+    """Protobuf fields ``tag`` + varint of each value, omitted where the value is 0 (proto3).
+
+    Returns an (n, 11) uint8 matrix and the valid length of each row (0, or 2..11).
+    """
+    v = np.asarray(values, dtype=np.uint64)
+    n = v.size
+    nz = v > 0
+    nbytes = np.zeros(n, np.int64)  # 7-bit groups up to the highest non-zero one
+    for j in range(10):
+        nbytes += (v >> np.uint64(7 * j)) > 0
+    out = np.zeros((n, 11), np.uint8)
+    out[:, 0] = tag
+    for j in range(10):
+        group = ((v >> np.uint64(7 * j)) & np.uint64(0x7F)).astype(np.uint8)
+        out[:, j + 1] = group | np.where(j + 1 < nbytes, 0x80, 0).astype(np.uint8)
+    return out, np.where(nz, nbytes + 1, 0)
+
+
 class PoseInFrameEncoder:
-    """Encode planar poses as one ``foxglove.PoseInFrame`` message each, a block at a time.
+    """Encode planar poses as one ``foxglove.PoseInFrame`` message each, a block at a time, with numpy.
 
     ``PoseInFrame`` has the fields of ``PosesInFrame`` with a single ``pose`` (field 3) instead of
-    the repeated ``poses`` (also field 3), so a message is the SDK-encoded head (timestamp and frame
-    id, cached per time stamp) followed by one 42-byte pose record of :func:`encode_poses_in_frame`.
+    the repeated ``poses`` (also field 3), so a message is its head (``timestamp``, field 1: seconds
+    and nanoseconds as varints, each omitted when 0; ``frame_id``, field 2) followed by one 42-byte
+    pose record of :func:`encode_poses_in_frame`.  Tests check the bytes against the foxglove SDK.
 
     Parameters
     ----------
@@ -180,25 +200,19 @@ class PoseInFrameEncoder:
     Examples
     --------
     >>> import numpy as np
-    >>> [len(m) for m in PoseInFrameEncoder().encode(np.zeros(2), np.zeros(2), np.zeros(2), np.array([0, 100_000_000]))]
-    [51, 57]
+    >>> packed = PoseInFrameEncoder().encode(np.zeros(2), np.zeros(2), np.zeros(2), np.array([0, 100_000_000]))
+    >>> packed.lengths.tolist()
+    [51, 56]
     """
 
     def __init__(self, frame_id: str = "arena") -> None:
         self.frame_id = str(frame_id)
-        self._heads: dict[int, bytes] = {}
+        frame = self.frame_id.encode()
+        if len(frame) > 127:
+            raise ValueError(f"The 'frame_id' must be at most 127 bytes; got {len(frame)}.")
+        self._frame = np.frombuffer(bytes([0x12, len(frame)]) + frame if frame else b"", np.uint8)
 
-    def _head(self, time_ns: int) -> bytes:
-        head = self._heads.get(time_ns)
-        if head is None:
-            import foxglove.messages as fm
-
-            if len(self._heads) > 1_000_000:  # a bound for endless recordings
-                self._heads.clear()
-            head = self._heads[time_ns] = fm.PoseInFrame(timestamp=_timestamp(time_ns), frame_id=self.frame_id).encode()
-        return head
-
-    def encode(self, x: np.ndarray, y: np.ndarray, heading: np.ndarray, time_ns: np.ndarray) -> list[bytes]:
+    def encode(self, x: np.ndarray, y: np.ndarray, heading: np.ndarray, time_ns: np.ndarray):
         """One serialized ``foxglove.PoseInFrame`` per pose.
 
         Parameters
@@ -212,12 +226,33 @@ class PoseInFrameEncoder:
 
         Returns
         -------
-        list of n bytes
+        logs.logfile.PackedMessages
+            The n messages end to end, and their lengths.
         """
-        data = _pose_records(x, y, heading).tobytes()
-        w = _POSE_RECORD.itemsize
-        head = self._head
-        return [head(t) + data[i * w : (i + 1) * w] for i, t in enumerate(np.asarray(time_ns).tolist())]
+        from logs.logfile import PackedMessages
+
+        t = np.asarray(time_ns, dtype=np.uint64)
+        n = t.size
+        sec, nsec = t // np.uint64(1_000_000_000), t % np.uint64(1_000_000_000)
+        sec_b, sec_n = _varints(sec, (1 << 3) | 0)
+        nsec_b, nsec_n = _varints(nsec, (2 << 3) | 0)
+        frame = self._frame
+        width = 2 + 11 + 11 + frame.size + _POSE_RECORD.itemsize
+        m = np.zeros((n, width), np.uint8)
+        keep = np.zeros((n, width), bool)
+        m[:, 0] = (1 << 3) | 2
+        m[:, 1] = (sec_n + nsec_n).astype(np.uint8)
+        keep[:, :2] = True
+        col = np.arange(11)
+        m[:, 2:13] = sec_b
+        keep[:, 2:13] = col < sec_n[:, None]
+        m[:, 13:24] = nsec_b
+        keep[:, 13:24] = col < nsec_n[:, None]
+        c = 24
+        m[:, c : c + frame.size] = frame
+        keep[:, c:] = True
+        m[:, c + frame.size :] = _pose_records(x, y, heading).view(np.uint8).reshape(n, -1)
+        return PackedMessages(m[keep], keep.sum(axis=1).astype(np.int64))
 
 
 def encode_arena_scene(

@@ -33,6 +33,7 @@ from typing import Any, BinaryIO, NamedTuple
 
 import numpy as np
 from mcap.exceptions import EndOfFile, RecordLengthLimitExceeded
+from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Footer, Header, Message, MessageIndex, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
@@ -59,6 +60,7 @@ __all__ = [
     "LogFile",
     "ChannelInfo",
     "RawMessage",
+    "PackedMessages",
     "read_log",
     "package_version",
 ]
@@ -92,6 +94,20 @@ _MESSAGE_HEAD = np.dtype(
 _MESSAGE_OPCODE = 0x05
 
 
+class _BulkIndex(MessageIndex):
+    """A chunk's message index of one channel whose ``records`` may hold (n, 2) arrays of (log_time, offset)
+    besides single tuples; written in one piece (``MessageIndex.write`` costs two calls per message)."""
+
+    def write(self, stream: Any) -> None:
+        parts = [np.asarray(r, dtype="<u8").reshape(-1, 2) for r in self.records]
+        data = np.concatenate(parts).tobytes() if parts else b""
+        stream.start_record(Opcode.MESSAGE_INDEX)
+        stream.write2(self.channel_id)
+        stream.write4(len(data))
+        stream.write(data)
+        stream.finish_record()
+
+
 class _BulkWriter(Writer):
     """mcap's :class:`~mcap.writer.Writer` with a path that adds many messages of one channel at once.
 
@@ -115,56 +131,68 @@ class _BulkWriter(Writer):
                 hasattr(cb, a) for a in ("record_writer", "message_indices", "num_messages", "message_start_time")
             )
 
-    def add_messages(self, channel_id: int, log_times: np.ndarray, payloads: np.ndarray | list[bytes], sequence0: int) -> None:
+    def add_messages(self, channel_id: int, log_times: np.ndarray, payloads: Payloads, sequence0: int) -> None:
         """Add ``len(log_times)`` messages of one channel (``publish_time = log_time``).
 
-        ``payloads`` is either a 2-D uint8 array (one fixed-length payload per row) or a list of bytes;
-        sequence numbers are ``sequence0, sequence0 + 1, ...``.
+        ``payloads`` is a 2-D uint8 array (one fixed-length payload per row), a
+        :class:`PackedMessages` or a list of bytes; sequence numbers are ``sequence0, sequence0 + 1, ...``.
         """
         n = len(log_times)
         if n == 0:
             return
         log_times = np.asarray(log_times, dtype=np.uint64)
-        fixed = isinstance(payloads, np.ndarray)
+        if isinstance(payloads, list):
+            payloads = PackedMessages.of(payloads)
         if not self.bulk:
+            if isinstance(payloads, PackedMessages):
+                starts, flat = payloads.starts.tolist(), payloads.data.tobytes()
+                items = [flat[a : a + m] for a, m in zip(starts, payloads.lengths.tolist())]
+            else:
+                items = [row.tobytes() for row in payloads]
             for i in range(n):
-                data = payloads[i].tobytes() if fixed else payloads[i]
-                self.add_message(channel_id, int(log_times[i]), data, int(log_times[i]), sequence0 + i)
+                self.add_message(channel_id, int(log_times[i]), items[i], int(log_times[i]), sequence0 + i)
             return
         size_limit = self._Writer__chunk_size  # type: ignore[attr-defined]
-        lengths = np.full(n, payloads.shape[1], np.int64) if fixed else np.fromiter(map(len, payloads), np.int64, n)
+        if isinstance(payloads, PackedMessages):
+            lengths = payloads.lengths
+        else:
+            lengths = np.full(n, payloads.shape[1], np.int64)
         record = lengths + _MESSAGE_HEAD.itemsize
         start = 0
         while start < n:  # fill the chunk in progress up to its size, as add_message would
             cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
             room = size_limit - cb.count
             ends = np.cumsum(record[start:])
-            stop = start + max(1, int(np.searchsorted(ends, room, side="right")) + 1)
-            stop = min(stop, n)
-            self._append(cb, channel_id, log_times[start:stop], payloads[start:stop], lengths[start:stop], sequence0 + start)
+            stop = min(n, start + int(np.searchsorted(ends, room, side="right")) + 1)
+            self._append(cb, channel_id, log_times[start:stop], _slice(payloads, start, stop), lengths[start:stop], sequence0 + start)
             self._Writer__maybe_finalize_chunk()  # type: ignore[attr-defined]
             start = stop
 
     def _append(self, cb: Any, channel_id: int, times: np.ndarray, payloads: Any, lengths: np.ndarray, seq0: int) -> None:
         k = len(times)
+        w = _MESSAGE_HEAD.itemsize
         head = np.empty(k, _MESSAGE_HEAD)
         head["opcode"] = _MESSAGE_OPCODE
-        head["length"] = lengths + (_MESSAGE_HEAD.itemsize - 9)
+        head["length"] = lengths + (w - 9)
         head["channel_id"] = channel_id
         head["sequence"] = np.arange(seq0, seq0 + k, dtype=np.uint64) & 0xFFFFFFFF
         head["log_time"] = times
         head["publish_time"] = times
-        if isinstance(payloads, np.ndarray):
-            rec = np.empty((k, _MESSAGE_HEAD.itemsize + payloads.shape[1]), np.uint8)
-            rec[:, : _MESSAGE_HEAD.itemsize] = head.view(np.uint8).reshape(k, -1)
-            rec[:, _MESSAGE_HEAD.itemsize :] = payloads
-            data = rec.tobytes()
+        rel = np.zeros(k, np.int64)  # offset of each record from the first
+        np.cumsum(lengths[:-1] + w, out=rel[1:])
+        if isinstance(payloads, PackedMessages):
+            out = np.empty(int(rel[-1] + w + lengths[-1]), np.uint8)
+            out[(rel[:, None] + np.arange(w)).ravel()] = head.view(np.uint8)
+            # byte b of the packed payloads goes after its message's head
+            shift = np.repeat(rel + w - payloads.starts, lengths)
+            out[np.arange(payloads.data.size) + shift] = payloads.data
+            data = out.tobytes()
         else:
-            hb = head.tobytes()
-            w = _MESSAGE_HEAD.itemsize
-            data = b"".join([part for i in range(k) for part in (hb[i * w : (i + 1) * w], payloads[i])])
-        offset0 = cb.count
-        offsets = offset0 + np.concatenate(([0], np.cumsum(lengths[:-1] + _MESSAGE_HEAD.itemsize)))
+            rec = np.empty((k, w + payloads.shape[1]), np.uint8)
+            rec[:, :w] = head.view(np.uint8).reshape(k, -1)
+            rec[:, w:] = payloads
+            data = rec.tobytes()
+        offsets = (cb.count + rel).astype(np.uint64)
         cb.record_writer.write(data)
         t_min, t_max = int(times.min()), int(times.max())
         if cb.num_messages == 0:
@@ -175,8 +203,10 @@ class _BulkWriter(Writer):
             cb.message_end_time = max(cb.message_end_time, t_max)
         index = cb.message_indices.get(channel_id)
         if not index:
-            index = cb.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
-        index.records.extend(zip(times.tolist(), offsets.tolist()))
+            index = cb.message_indices[channel_id] = _BulkIndex(channel_id=channel_id, records=[])
+        elif not isinstance(index, _BulkIndex):  # the channel had single messages in this chunk
+            index = cb.message_indices[channel_id] = _BulkIndex(channel_id=channel_id, records=list(index.records))
+        index.records.append(np.stack([times, offsets], axis=1))
         cb.num_messages += k
         st = self._Writer__statistics  # type: ignore[attr-defined]
         if st.message_count == 0:
@@ -186,6 +216,39 @@ class _BulkWriter(Writer):
         st.message_end_time = max(st.message_end_time, t_max)
         st.channel_message_counts[channel_id] += k
         st.message_count += k
+
+
+class PackedMessages(NamedTuple):
+    """Variable-length messages packed end to end: ``data`` (uint8, 1-D) and each message's length."""
+
+    data: np.ndarray
+    lengths: np.ndarray
+
+    @classmethod
+    def of(cls, messages: list[bytes]) -> PackedMessages:
+        """Pack a list of bytes."""
+        return cls(np.frombuffer(b"".join(messages), np.uint8), np.fromiter(map(len, messages), np.int64, len(messages)))
+
+    @property
+    def starts(self) -> np.ndarray:
+        """Offset of each message in ``data``."""
+        s = np.zeros(len(self.lengths), np.int64)
+        np.cumsum(self.lengths[:-1], out=s[1:])
+        return s
+
+    def __len__(self) -> int:  # type: ignore[override]
+        return len(self.lengths)
+
+
+Payloads = "np.ndarray | PackedMessages | list[bytes]"
+
+
+def _slice(payloads: Any, a: int, b: int) -> Any:
+    if isinstance(payloads, PackedMessages):
+        lo = int(payloads.lengths[:a].sum())
+        hi = lo + int(payloads.lengths[a:b].sum())
+        return PackedMessages(payloads.data[lo:hi], payloads.lengths[a:b])
+    return payloads[a:b]
 
 
 @dataclass
@@ -352,7 +415,7 @@ class LogWriter:
     def add_json(
         self,
         topic: str,
-        schema: Mapping[str, Any] | None = None,
+        schema: Mapping[str, Any] | bytes | None = None,
         *,
         schema_name: str | None = None,
         metadata: Mapping[str, str] | None = None,
@@ -363,8 +426,8 @@ class LogWriter:
         ----------
         topic : str
             Channel topic, starting with ``/``.
-        schema : mapping, optional
-            A JSON Schema for the messages; default ``{"type": "object"}``.
+        schema : mapping or bytes, optional
+            A JSON Schema for the messages (or its UTF-8 JSON text); default ``{"type": "object"}``.
         schema_name : str, optional
             Name of the schema record; default ``"bnrobotics" + topic`` with ``/`` → ``.``.
         metadata : mapping of str to str, optional
@@ -372,7 +435,10 @@ class LogWriter:
         """
         self._check_new(topic)
         name = schema_name or "bnrobotics" + topic.replace("/", ".")
-        data = json_dumps(dict(schema) if schema is not None else {"type": "object"}, name="schema").encode()
+        if isinstance(schema, bytes):
+            data = schema
+        else:
+            data = json_dumps(dict(schema) if schema is not None else {"type": "object"}, name="schema").encode()
         schema_id = self._schema(name, "jsonschema", data)
         cid = self._writer.register_channel(topic, "json", schema_id, dict(metadata or {}))
         self._channels[topic] = _OpenChannel(cid, "json")
@@ -425,15 +491,15 @@ class LogWriter:
         ch = self._channel(topic, "raw")
         self._add(ch, data, int(log_time))
 
-    def write_messages(self, topic: str, payloads: np.ndarray | list[bytes], log_times: np.ndarray) -> None:
+    def write_messages(self, topic: str, payloads: np.ndarray | PackedMessages | list[bytes], log_times: np.ndarray) -> None:
         """Write many already-encoded messages of one channel at once (``publish_time = log_time``).
 
         Parameters
         ----------
         topic : str
             An added JSON or protobuf channel.
-        payloads : ndarray of shape (n, L), dtype=uint8, or list of n bytes
-            The messages: one fixed-length payload per row, or any bytes.
+        payloads : ndarray of shape (n, L), dtype=uint8, PackedMessages or list of n bytes
+            The messages: one fixed-length payload per row, packed variable-length ones, or any bytes.
         log_times : ndarray of shape (n,), integer
             Message times in nanoseconds.
         """

@@ -436,7 +436,7 @@ class RunWriter:
                 self._pose_schema = poses_schema()
             if playback is not False:
                 self._pose1_schema = pose_schema()
-                self._state_schema = state_schema(node_names_of(dict(network), self.n_nodes))
+                self._state_schema = json_dumps(state_schema(node_names_of(dict(network), self.n_nodes)), name="schema").encode()
                 self._pose_encoder = PoseInFrameEncoder("arena")
                 self._state_encoder = StateEncoder(node_names_of(dict(network), self.n_nodes))
             log.flush()  # the run description is on disk before any step

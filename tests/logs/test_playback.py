@@ -273,3 +273,26 @@ def test_state_encoder_names_and_digits():
         StateEncoder(names).encode(rows)
     with pytest.raises(ParameterError, match=r"The 'node_names' parameter must be distinct non-empty strings"):
         StateEncoder(["a", ""])
+
+
+def test_pose_encoder_equals_foxglove_sdk():
+    import foxglove.messages as fm
+
+    from logs.foxglove_encoding import PoseInFrameEncoder
+
+    times = np.array([0, 1, 127, 128, 16_383, 16_384, 100_000_000, 999_999_999, 1_000_000_000, 2**31 * 10**9 + 5,
+                      (2**32 - 1) * 10**9 + 999_999_999], dtype=np.uint64)  # fmt: skip
+    rng = np.random.default_rng(1)
+    x, y, h = rng.random(times.size), rng.random(times.size), rng.uniform(-np.pi, np.pi, times.size)
+    for frame in ("arena", ""):
+        packed = PoseInFrameEncoder(frame).encode(x, y, h, times)
+        flat = packed.data.tobytes()
+        starts = packed.starts.tolist()
+        for i, t in enumerate(times.tolist()):
+            sdk = fm.PoseInFrame(
+                timestamp=fm.Timestamp(sec=t // 10**9, nsec=t % 10**9),
+                frame_id=frame,
+                pose=fm.Pose(position=fm.Vector3(x=x[i], y=y[i], z=0.0),
+                             orientation=fm.Quaternion(x=0.0, y=0.0, z=np.sin(h[i] / 2), w=np.cos(h[i] / 2))),
+            ).encode()  # fmt: skip
+            assert flat[starts[i] : starts[i] + packed.lengths[i]] == sdk
