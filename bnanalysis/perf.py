@@ -72,7 +72,7 @@ def bench_design(iterations: tuple[int, int] = (5000, 20000)) -> dict:
 
 def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo=print) -> dict:
     """Run every benchmark, print a table and return the figures."""
-    from logs.bench import measure_mcap
+    from logs.bench import measure_mcap, measure_playback
 
     results: dict = {"machine": f"{platform.machine()} {os.cpu_count()} cpus, {platform.python_version()}", "quick": quick}
     echo(f"bnrobot bench on {results['machine']}{' (quick)' if quick else ''}")
@@ -87,6 +87,11 @@ def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo
     results["mcap"] = m
     echo(f"  MCAP write         {m['write_steps_per_s'] / 1e6:10.2f} M steps/s         (target >= 2 M)")
     echo(f"  MCAP read {m['n_steps'] / 1e6:.1f} M steps {m['read_seconds']:8.2f} s                 (target < 2 s for 1 M)")
+    with tempfile.TemporaryDirectory() as tmp:
+        pb = measure_playback(n_steps=20_000 if quick else 200_000, tmpdir=tmp, repeats=1 if quick else 3)
+    results["mcap_playback"] = pb
+    echo(f"  MCAP write with Foxglove playback {pb['with_steps_per_s'] / 1e6:.2f} M steps/s, without {pb['without_steps_per_s'] / 1e6:.2f} M"
+         f"  ({pb['slowdown']:.1f} x slower, {pb['with_bytes_per_step']:.0f} vs {pb['without_bytes_per_step']:.0f} B/step)")
     d = bench_design((500, 2000) if quick else (5000, 20000))
     results["design"] = d
     echo(f"  design run ({d['iterations']} it.) {d['design_seconds']:6.1f} s, shortcuts saved {100 * d['saved_fraction']:.0f}% of trial-steps"

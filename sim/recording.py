@@ -53,8 +53,13 @@ def record_run(
     overwrite: bool = False,
     progress: Callable[[int], None] | None = None,
     trials_per_block: int = 16,
+    playback: bool | None = None,
 ) -> tuple[Path, list[dict[str, Any]]]:
     """Simulate ``specs`` with the kernel and record every step to ``path``.
+
+    ``playback`` is the :class:`logs.run.RunWriter` switch of the per-step Foxglove channels
+    (``None``: on for the trials within the first ``logs.run.PLAYBACK_AUTO_STEPS`` steps; ``True``:
+    every trial; ``False``: none).
 
     Returns
     -------
@@ -81,7 +86,7 @@ def record_run(
     summary: list[dict[str, Any]] = []
     with RunWriter(
         path, meta=meta, network=network_to_dict(net), n_nodes=net.n, dt=world.dt, overwrite=overwrite,
-        arena=(0.0, 0.0, world.arena_size, world.arena_size), light=(world.light_x, world.light_y),
+        arena=(0.0, 0.0, world.arena_size, world.arena_size), light=(world.light_x, world.light_y), playback=playback,
     ) as w:
         for b0 in range(0, len(specs), trials_per_block):
             chunk = list(specs[b0 : b0 + trials_per_block])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from logs.bench import measure_mcap, synthetic_steps
 from logs.run import step_dtype
 
@@ -19,3 +21,13 @@ def test_synthetic_steps_shape():
     assert rows.dtype == step_dtype(13)
     assert rows["trial"].tolist()[::1000] == [0, 1, 2] and rows["step"][999] == 1000 and rows["step"][1000] == 1
     assert set(rows["sector"]) <= set(range(1, 9))
+
+
+def test_measure_playback_small(tmp_path):
+    from logs.bench import measure_playback
+
+    r = measure_playback(n_steps=3000, tmpdir=tmp_path, repeats=1)
+    assert r["with_steps_per_s"] > 0 and r["without_steps_per_s"] > 0
+    assert r["slowdown"] == pytest.approx(r["without_steps_per_s"] / r["with_steps_per_s"], rel=1e-12)
+    assert r["with_bytes_per_step"] > r["without_bytes_per_step"]  # the playback messages are in the file
+    assert list(tmp_path.iterdir()) == []

@@ -127,7 +127,7 @@ KILLED_WRITER = textwrap.dedent(
     from conftest import make_steps
     from logs.run import RunWriter
     rows, _ = make_steps(n_trials=2, n_steps=500, n_nodes=20, seed=3)
-    w = RunWriter(sys.argv[1], meta={"seed": 3}, network={"n": 20}, block_size=100, chunk_size=30000, overwrite=True)
+    w = RunWriter(sys.argv[1], meta={"seed": 3}, network={"n": 20}, block_size=100, chunk_size=30000, overwrite=True, playback=False)
     w.write_steps(rows)
     print(w.partial_path, flush=True)
     os.kill(os.getpid(), signal.SIGKILL)
