@@ -296,3 +296,38 @@ def test_pose_encoder_equals_foxglove_sdk():
                              orientation=fm.Quaternion(x=0.0, y=0.0, z=np.sin(h[i] / 2), w=np.cos(h[i] / 2))),
             ).encode()  # fmt: skip
             assert flat[starts[i] : starts[i] + packed.lengths[i]] == sdk
+
+
+def test_the_shipped_foxglove_layout_names_topics_and_fields_of_a_recording(tmp_path, steps_factory, network, trial_factory):
+    """Every topic of docs/foxglove-layout.json is in a recording, and every message path resolves to a value."""
+    from pathlib import Path
+
+    layout = json.loads((Path(__file__).resolve().parents[2] / "docs" / "foxglove-layout.json").read_text())
+    rows, _ = steps_factory(2, 30, 20)
+    path = tmp_path / "run.mcap"
+    with RunWriter(path, meta={}, network=network, arena=(0, 0, 1, 1), light=(1, 1)) as w:
+        w.write_steps(rows)
+        w.write_trial(trial_factory(0, np.random.default_rng(0), 20))
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        topics = {c.topic for c in reader.get_summary().channels.values()}
+        first = {}
+        for _, channel, message in reader.iter_messages():
+            first.setdefault(channel.topic, message.data)
+    panels = layout["configById"]
+
+    def ids(node):
+        return [node] if isinstance(node, str) else ids(node["first"]) + ids(node["second"])
+
+    assert sorted(ids(layout["layout"])) == sorted(panels)  # every panel is placed, and only those
+    assert set(panels["3D!arena"]["topics"]) <= topics and panels["3D!arena"]["followTf"] == "arena"
+    assert panels["RawMessages!trials"]["topicPath"] in topics
+    paths = [p["value"] for name, cfg in panels.items() if name.split("!")[0] in ("Plot", "StateTransitions") for p in cfg["paths"]]
+    assert len(paths) == 2 + 3 + 20
+    for p in paths:
+        topic, _, fields = p.partition(".")
+        assert topic in topics
+        value = json.loads(first[topic])
+        for key in fields.split("."):
+            value = value[key]
+        assert isinstance(value, int)
