@@ -1,88 +1,164 @@
-"""A Gymnasium-style single-trial environment of the e-puck in the paper's arena.
+"""A Gymnasium environment of one trial of the e-puck in the paper's arena.
 
-The environment is the world only; the Boolean network is the policy.  Like ``gymnasium.Env``::
+The environment is the world only; the Boolean network (or any other controller) is the policy::
 
-    env = EpuckEnv(world=WorldConfig(), task=TaskConfig())
-    obs, info = env.reset(seed=3)               # or options={"spec": TrialSpec(...)}
+    import gymnasium as gym
+    import sim.env                                # registers the id below
+
+    env = gym.make("bnrobotics/EpuckClapLight-v0")   # or sim.env.EpuckEnv() (the paper's world and task)
+    obs, info = env.reset(seed=3)                 # or options={"trial": TrialSpec(...)}
     while True:
-        obs, score, terminated, truncated, info = env.step((left, right))
-        if terminated:
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        if terminated or truncated:
             break
 
-An observation is ``{"sector": 1..8, "sound": 0/1, "step": t}`` for the step about to be taken,
-read at the current pose (after that step's perturbation, if any).  ``step(action)`` moves the robot
-for ``dt`` with the binary wheel commands and returns the score of that move.
+* Observation (``Dict``): ``{"sector": 1..8, "sound": 0/1, "step": t}`` for the step about to be
+  taken, read at the current pose (after that step's perturbation, if any, and with the trial's
+  sensor noise).  After the last step (``t = T + 1``) it is the sector at the final pose, without
+  noise, and no sound; it is never ``None``.
+* Action (``MultiBinary(2)``): the wheel commands ``(left, right)``, 1 = on at the world's speed.
+* Reward: the score s_t of the move, 1.0 when it went the right way (towards the light before the
+  first clap, away after it, alternating at later claps), else 0.0.  The trial's error is
+  ``E = 1 - sum_p c_p S_p`` over the phases (:mod:`sim.scoring`), not the mean reward.
+* The episode terminates after T steps (``task.steps``); it is never truncated by the environment
+  (wrap it in ``TimeLimit`` for shorter episodes).
 
-The environment calls the same physics functions as the compiled kernel (:mod:`sim.world`).
+The trial being run is :attr:`EpuckEnv.trial` (a :class:`~sim.trials.TrialSpec`), also returned in
+the reset info as ``info["trial"]``; ``EpuckEnv.spec`` is Gymnasium's ``EnvSpec`` (set by
+``gymnasium.make``).  ``reset(seed=s)`` runs the trial ``make_trials(1, task, n_nodes, s)[0]``;
+``reset()`` without a seed draws the next trial from the environment's generator.
+
+This is the readable reference of the world step (:func:`sim.reference.run_reference` runs it); it
+calls the same physics functions as the compiled kernel (:mod:`sim.world`), and
+:class:`sim.vector_env.EpuckVectorEnv` runs many trials at once with the compiled functions.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
+import gymnasium
 import numpy as np
+from gymnasium import spaces
 
 from logs.errors import ParameterError
-from sim.trials import TrialSpec, make_trials, noise_arrays
 from sim.task import TaskConfig
+from sim.trials import TrialSpec, make_trials, noise_arrays
 from sim.world import WorldConfig, distance2, heading_vector, move_cs, pivot_constants, sector_cs, sense_sector, turn
 
-__all__ = ["EpuckEnv"]
+__all__ = ["ENV_ID", "EpuckEnv", "observation_space", "action_space", "trial_of_options"]
+
+ENV_ID = "bnrobotics/EpuckClapLight-v0"
+"""The Gymnasium id of the paper's task (``gymnasium.make(ENV_ID)``, ``gymnasium.make_vec(ENV_ID, num_envs)``)."""
 
 
-class EpuckEnv:
-    """One trial of the e-puck task (Gymnasium-like ``reset``/``step``)."""
+def observation_space(task: TaskConfig) -> spaces.Dict:
+    """The observation space of one trial of ``task``: sector 1..8, sound 0/1, step 1..T+1."""
+    return spaces.Dict(
+        {
+            "sector": spaces.Discrete(8, start=1),
+            "sound": spaces.Discrete(2),
+            "step": spaces.Discrete(task.steps + 1, start=1),
+        }
+    )
 
-    metadata = {"render_modes": []}
 
-    def __init__(self, *, world: WorldConfig | None = None, task: TaskConfig | None = None, n_nodes: int = 20) -> None:
+def action_space() -> spaces.MultiBinary:
+    """The action space: the two binary wheel commands (left, right)."""
+    return spaces.MultiBinary(2)
+
+
+def trial_of_options(options: dict[str, Any] | None) -> TrialSpec | None:
+    """The trial given in reset ``options`` (key ``"trial"``, or ``"spec"`` as before), or None."""
+    if not options:
+        return None
+    trial = options.get("trial", options.get("spec"))
+    if trial is not None and not isinstance(trial, TrialSpec):
+        raise ParameterError(f"The reset option 'trial' must be a TrialSpec; got {type(trial).__name__}.")
+    return trial
+
+
+class EpuckEnv(gymnasium.Env):
+    """One trial of the e-puck task as a :class:`gymnasium.Env`.
+
+    Parameters
+    ----------
+    world : WorldConfig, optional
+        The arena, light and robot (default: the paper's).
+    task : TaskConfig, optional
+        Trial length, claps, perturbation, start distribution (default: the paper's).
+    n_nodes : int, default=20
+        Size of the initial BN state drawn into each trial spec (the environment does not run the
+        network; the state is there for the policy).
+    render_mode : None
+        No rendering (record a run to MCAP and open it in Foxglove or rerun instead).
+
+    Attributes
+    ----------
+    trial : TrialSpec or None
+        The trial being run (None before the first reset).
+    """
+
+    metadata = {"render_modes": [], "render_fps": 10}
+
+    def __init__(
+        self, *, world: WorldConfig | None = None, task: TaskConfig | None = None, n_nodes: int = 20, render_mode: None = None
+    ) -> None:
+        if render_mode is not None:
+            raise ParameterError(f"The 'render_mode' parameter must be None (the environment does not render); got {render_mode!r}.")
         self.world = world or WorldConfig()
         self.task = task or TaskConfig()
-        self.n_nodes = n_nodes
-        self.spec: TrialSpec | None = None
-        self._rng: np.random.Generator | None = None
+        if isinstance(n_nodes, bool) or not isinstance(n_nodes, (int, np.integer)) or n_nodes < 1:
+            raise ParameterError(f"The 'n_nodes' parameter must be a positive integer; got {n_nodes!r}.")
+        self.n_nodes = int(n_nodes)
+        self.render_mode = render_mode
+        self.observation_space = observation_space(self.task)
+        self.action_space = action_space()
+        self.trial: TrialSpec | None = None
         self.t = 0
 
     # --------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """Start a trial: from ``options["spec"]`` if given, else a spec drawn from the environment's stream.
+        """Start a trial: ``options["trial"]`` if given, else the trial of ``seed`` or the next one of the stream.
 
-        Like Gymnasium, ``seed`` re-seeds that stream; ``reset()`` without a seed continues it, so
-        successive trials differ.
+        Like Gymnasium, ``seed`` re-seeds the environment's generator; ``reset()`` without a seed
+        continues it, so successive trials differ.
 
         Returns
         -------
         observation : dict
-        info : dict  (holds the spec)
+        info : dict
+            ``{"trial": TrialSpec}``.
         """
-        spec = (options or {}).get("spec")
-        if seed is not None or self._rng is None:
-            self._rng = np.random.default_rng(seed)
+        super().reset(seed=seed)
+        spec = trial_of_options(options)
         if spec is None:
-            spec_seed = seed if seed is not None else int(self._rng.integers(2**63 - 1))
+            spec_seed = seed if seed is not None else int(self.np_random.integers(2**63 - 1))
             spec = make_trials(1, self.task, self.n_nodes, spec_seed)[0]
         spec.check(len(spec.state0), self.task.steps)
-        self.spec = spec
+        self.trial = spec
         self.x, self.y, self.theta = spec.x, spec.y, spec.heading
         self.c, self.s = heading_vector(self.theta)
         self.offset, self.factor = noise_arrays(spec.noise_seed, self.task.steps, self.world)
         self.claps = set(spec.claps)
         self.t = 1
         self._perturb()
-        return self._observe(), {"spec": spec}
+        return self._observe(), {"trial": spec}
 
     def step(self, action):
         """Move for one control step with wheel commands ``action = (left, right)`` in {0, 1}.
 
         Returns
         -------
-        observation, score, terminated, truncated, info
-            ``score`` is 1 when the move went the right way (towards the light before the first clap,
-            away after it, alternating at later claps).
+        observation, reward, terminated, truncated, info
+            ``reward`` is the score of the move (1.0 or 0.0); ``info["pose"]`` is the pose after
+            the move (and after the next step's perturbation).
         """
-        if self.spec is None:
+        if self.trial is None:
             raise ParameterError("The environment must be reset() before step().")
         if self.t > self.task.steps:
             raise ParameterError(f"The trial is over (T = {self.task.steps} steps); call reset().")
-        left, right = (int(a) for a in action)
+        left, right = (int(a) for a in np.asarray(action).reshape(-1)[:2])
         w = self.world
         v_left = w.speed * self.factor[self.t - 1, 0] if left else 0.0
         v_right = w.speed * self.factor[self.t - 1, 1] if right else 0.0
@@ -98,8 +174,7 @@ class EpuckEnv:
         terminated = self.t > self.task.steps
         if not terminated:
             self._perturb()
-        obs = None if terminated else self._observe()
-        return obs, score, terminated, False, {"pose": self.pose}
+        return self._observe(), float(score), terminated, False, {"pose": self.pose}
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -108,12 +183,21 @@ class EpuckEnv:
 
     # --------------------------------------------------------------------------------
     def _perturb(self) -> None:
-        if self.t == self.spec.perturb_step:
-            self.theta = turn(self.theta, self.spec.perturb_angle)
+        if self.t == self.trial.perturb_step:
+            self.theta = turn(self.theta, self.trial.perturb_angle)
             self.c, self.s = heading_vector(self.theta)
 
     def _observe(self) -> dict:
         w = self.world
         sector = sector_cs(self.x, self.y, self.c, self.s, w.light_x, w.light_y)
-        sector = sense_sector(sector, int(self.offset[self.t - 1]))
-        return {"sector": sector, "sound": int(self.t in self.claps), "step": self.t}
+        if self.t <= self.task.steps:
+            sector = sense_sector(sector, int(self.offset[self.t - 1]))
+        return {"sector": np.int64(sector), "sound": np.int64(self.t in self.claps), "step": np.int64(self.t)}
+
+
+def _register() -> None:
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=ENV_ID, entry_point="sim.env:EpuckEnv", vector_entry_point="sim.vector_env:EpuckVectorEnv")
+
+
+_register()

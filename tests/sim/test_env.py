@@ -1,4 +1,4 @@
-"""sim.env: the Gymnasium-style single-trial environment."""
+"""sim.env: the single-trial Gymnasium environment."""
 
 import math
 
@@ -19,15 +19,15 @@ def test_reset_with_a_seed_draws_the_spec_of_make_trials():
     env = EpuckEnv(task=TASK, n_nodes=20)
     obs, info = env.reset(seed=4)
     spec = make_trials(1, TASK, 20, 4)[0]
-    assert info["spec"] == spec
+    assert info["trial"] == spec
     x, y, th = spec.x, spec.y, spec.heading
     if spec.perturb_step == 1:
         th = turn(th, spec.perturb_angle)
     assert env.pose == (x, y, th)
     assert obs == {"sector": light_sector(x, y, th, W.light_x, W.light_y), "sound": 0, "step": 1}
     # determinism: same seed, same start; another seed, another start
-    assert EpuckEnv(task=TASK).reset(seed=4)[1]["spec"] == spec
-    assert EpuckEnv(task=TASK).reset(seed=5)[1]["spec"] != spec
+    assert EpuckEnv(task=TASK).reset(seed=4)[1]["trial"] == spec
+    assert EpuckEnv(task=TASK).reset(seed=5)[1]["trial"] != spec
 
 
 def test_reset_with_a_spec_and_a_full_episode_by_hand():
@@ -35,7 +35,7 @@ def test_reset_with_a_spec_and_a_full_episode_by_hand():
     task = TaskConfig(steps=6, clap_range=(1, 6))
     env = EpuckEnv(task=task, n_nodes=7)
     obs, info = env.reset(options={"spec": spec})
-    assert info["spec"] is spec and env.pose == (0.5, 0.5, 0.0)
+    assert info["trial"] is spec and env.pose == (0.5, 0.5, 0.0)
     assert obs == {"sector": 8, "sound": 0, "step": 1}  # light at (1, 1): 45 degrees to the left
     actions = [(1, 1), (0, 0), (1, 1), (1, 1), (0, 1), (1, 1)]
     x, y, th = 0.5, 0.5, 0.0
@@ -51,10 +51,9 @@ def test_reset_with_a_spec_and_a_full_episode_by_hand():
         assert info["pose"] == (x, y, th) == env.pose
         assert truncated is False
         assert terminated == (t == 6)
-        if t < 6:
-            assert obs == {"sector": light_sector(x, y, th, 1.0, 1.0), "sound": int(t + 1 == 4), "step": t + 1}
-        else:
-            assert obs is None
+        # the last observation is the sector at the final pose (never None), no sound, step T + 1
+        assert obs == {"sector": light_sector(x, y, th, 1.0, 1.0), "sound": int(t + 1 == 4), "step": t + 1}
+        assert obs in env.observation_space
     # standing still never scores, and moving straight towards the light scores before the clap
     env.reset(options={"spec": spec})
     assert env.step((0, 0))[1] == 0
@@ -69,10 +68,9 @@ def test_scores_of_a_straight_run_towards_the_light():
     for _ in range(10):
         obs, s, done, _, _ = env.step((1, 1))
         scores.append(s)
-        if not done:
-            sectors.append(obs["sector"])
+        sectors.append(obs["sector"])
     assert scores == [1] * 5 + [0] * 5  # towards: right before the clap, wrong after it
-    assert sectors == [1] * 10
+    assert sectors == [1] * 11
 
 
 def test_sensor_noise_is_applied_from_the_trials_stream():
@@ -86,8 +84,7 @@ def test_sensor_noise_is_applied_from_the_trials_stream():
         x, y, th = env.pose
         assert obs["sector"] == sense_sector(light_sector(x, y, th, 1.0, 1.0), int(off[t]))
         obs, _, done, _, _ = env.step((0, 0))
-        if done:
-            break
+    assert done and obs["sector"] == light_sector(*env.pose, 1.0, 1.0)  # no noise drawn for step T + 1
     assert (off != 0).any()
 
 
@@ -134,9 +131,62 @@ def test_env_replays_identically():
 def test_reset_without_a_seed_continues_the_stream():
     env = EpuckEnv(task=TASK)
     env.reset(seed=3)
-    first = env.reset()[1]["spec"]
-    second = env.reset()[1]["spec"]
+    first = env.reset()[1]["trial"]
+    second = env.reset()[1]["trial"]
     assert first != second
     env2 = EpuckEnv(task=TASK)
     env2.reset(seed=3)
-    assert env2.reset()[1]["spec"] == first
+    assert env2.reset()[1]["trial"] == first
+
+
+def test_is_a_gymnasium_env_that_passes_the_checker():
+    import gymnasium
+    from gymnasium.utils.env_checker import check_env
+
+    env = EpuckEnv()  # no arguments: the paper's world and task
+    assert isinstance(env, gymnasium.Env)
+    assert env.task == TaskConfig() and env.world == WorldConfig()
+    assert env.observation_space == gymnasium.spaces.Dict(
+        {"sector": gymnasium.spaces.Discrete(8, start=1), "sound": gymnasium.spaces.Discrete(2),
+         "step": gymnasium.spaces.Discrete(1001, start=1)}
+    )  # fmt: skip
+    assert env.action_space == gymnasium.spaces.MultiBinary(2)
+    check_env(env, skip_render_check=True)
+    assert env.spec is None and isinstance(env.trial, TrialSpec)  # the trial is not Gymnasium's 'spec'
+
+
+def test_registered_id_and_standard_wrappers_with_a_random_policy():
+    import gymnasium
+    from gymnasium.wrappers import RecordEpisodeStatistics
+
+    from sim.env import ENV_ID
+
+    env = RecordEpisodeStatistics(gymnasium.make(ENV_ID, max_episode_steps=50, task=TASK))
+    assert env.spec.id == ENV_ID and env.spec.max_episode_steps == 50 and not isinstance(env.spec, TrialSpec)
+    env.action_space.seed(0)
+    obs, info = env.reset(seed=1)
+    assert info["trial"] == make_trials(1, TASK, 20, 1)[0]
+    total, n = 0.0, 0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert obs in env.observation_space
+        total += reward
+        n += 1
+        if terminated or truncated:
+            break
+    assert (n, terminated, truncated) == (30, True, False)  # T = 30 ends the trial before the time limit
+    assert info["episode"]["l"] == 30 and info["episode"]["r"] == total
+    env = RecordEpisodeStatistics(gymnasium.make(ENV_ID, max_episode_steps=12, task=TASK))
+    env.reset(seed=2)
+    for t in range(12):
+        _, _, terminated, truncated, info = env.step(np.array([1, 0], np.int8))
+    assert (terminated, truncated, info["episode"]["l"]) == (False, True, 12)
+
+
+def test_bad_reset_option_and_constructor_values():
+    with pytest.raises(ParameterError, match=r"The reset option 'trial' must be a TrialSpec; got dict\."):
+        EpuckEnv().reset(options={"trial": {"x": 0.1}})
+    with pytest.raises(ParameterError, match=r"The 'n_nodes' parameter must be a positive integer; got 0\."):
+        EpuckEnv(n_nodes=0)
+    with pytest.raises(ParameterError, match=r"The 'render_mode' parameter must be None"):
+        EpuckEnv(render_mode="human")
