@@ -4,11 +4,13 @@ The modules, one concept each:
 
 * :mod:`bnanalysis.state_space` -- integer encoding of states and words, :class:`StateSpace`;
 * :mod:`bnanalysis.dynamics` -- the compiled synchronous update restricted to the free nodes;
-* :mod:`bnanalysis.attractors` -- exhaustive synchronous attractors and exact basins
-  (:func:`synchronous_landscape`);
-* :mod:`bnanalysis.sampling` -- estimated basins from random initial states, confidence intervals;
-* :mod:`bnanalysis.asynchronous` -- general-asynchronous attractors, strong and weak basins;
+* :mod:`bnanalysis.basins` -- the basin kernels (functional-graph decomposition, sampled cycles,
+  asynchronous terminal components) on plain arrays, below the result objects;
 * :mod:`bnanalysis.landscape` -- the :class:`Landscape` result and its JSON/CSV files;
+* :mod:`bnanalysis.attractors` -- synchronous attractors, exact or estimated basins
+  (:func:`synchronous_landscape`) and the one builder of word landscapes;
+* :mod:`bnanalysis.sampling` -- how basins are estimated, confidence intervals of proportions;
+* :mod:`bnanalysis.asynchronous` -- general-asynchronous attractors, strong and weak basins;
 * :mod:`bnanalysis.behaviour` -- names of wheel behaviours;
 * :mod:`bnanalysis.transitions` -- input-driven attractor transition graph, clap transitions;
 * :mod:`bnanalysis.measures` -- sensitivity, Derrida curve, robustness, basin entropy;
@@ -33,7 +35,7 @@ from bnanalysis.landscape import (
 )
 from bnanalysis.measures import attractor_robustness, average_sensitivity, basin_entropy, derrida_curve, measures_table, sensitivities
 from bnanalysis.reconstruction import Reconstruction, reconstruct
-from bnanalysis.sampling import SamplingOptions, clopper_pearson_interval, wilson_interval
+from bnanalysis.sampling import SamplingOptions, clopper_pearson_interval, proportion_interval, wilson_interval
 from bnanalysis.state_space import StateSpace, parse_state, state_string, word_string
 from bnanalysis.transitions import (
     clap_transitions,
@@ -64,6 +66,7 @@ __all__ = [
     "measures_table",
     "move_name",
     "parse_state",
+    "proportion_interval",
     "read_attractors_csv",
     "read_landscape_json",
     "read_transition_graphml",

@@ -38,20 +38,22 @@ import logging
 from collections.abc import Sequence
 from typing import Any
 
-import numba as nb
 import numpy as np
 
 from logs.errors import ParameterError
 from sim.coupling import Coupling
 from sim.network import BooleanNetwork
+from sim.rng import child_generator, seed_sequence
+from bnanalysis.basins import asynchronous_basins, exhaustive_basins, sampled_basins
 from bnanalysis.behaviour import behaviour_name
-from bnanalysis.dynamics import Clamping, successor_maps
+from bnanalysis.dynamics import Clamping
 from bnanalysis.errors import LandscapeTooLargeError
 from bnanalysis.landscape import Attractor, Landscape, WordLandscape
 from bnanalysis.roles import Roles, resolve_roles, select_words
+from bnanalysis.sampling import SamplingOptions, proportion_interval
 from bnanalysis.state_space import StateSpace, word_index, word_string
 
-__all__ = ["synchronous_landscape", "exhaustive_word_landscapes", "DEFAULT_MAX_EXHAUSTIVE_NODES", "MAX_TOTAL_STATES"]
+__all__ = ["synchronous_landscape", "DEFAULT_MAX_EXHAUSTIVE_NODES", "MAX_TOTAL_STATES"]
 
 log = logging.getLogger(__name__)
 
@@ -61,132 +63,67 @@ DEFAULT_MAX_EXHAUSTIVE_NODES = 25
 MAX_TOTAL_STATES = 1 << 28
 
 
-# ---------------------------------------------------------------------------- kernels
-@nb.njit(cache=True)
-def _decompose(succ, label, dist, path):
-    """Fill ``label`` (attractor id in order of discovery) and ``dist``; return the number of attractors."""
-    S = succ.shape[0]
-    for s in range(S):
-        label[s] = -1
-    n_att = 0
-    for s0 in range(S):
-        if label[s0] != -1:
-            continue
-        L = 0
-        s = s0
-        while label[s] == -1:  # -2 marks the current path
-            label[s] = -2
-            path[L] = s
-            L += 1
-            s = succ[s]
-        if label[s] == -2:  # closed a new cycle at s
-            a = n_att
-            n_att += 1
-            p = L - 1
-            while path[p] != s:
-                p -= 1
-            for q in range(p, L):
-                label[path[q]] = a
-                dist[path[q]] = 0
-            L = p
-            d = 0
-        else:  # joined a known basin
-            a = label[s]
-            d = dist[s]
-        for q in range(L - 1, -1, -1):
-            d += 1
-            label[path[q]] = a
-            dist[path[q]] = d
-    return n_att
-
-
-@nb.njit(cache=True, parallel=True)
-def _decompose_all(succ):
-    W, S = succ.shape
-    label = np.empty((W, S), np.int32)
-    dist = np.empty((W, S), np.int32)
-    n_att = np.empty(W, np.int64)
-    for w in nb.prange(W):
-        path = np.empty(S, np.int32)
-        n_att[w] = _decompose(succ[w], label[w], dist[w], path)
-    return label, dist, n_att
-
-
-@nb.njit(cache=True)
-def _canonicalize(succ, label, dist, n_att):
-    """Renumber attractors by smallest state (in place); return cycles (flat, offsets) and basin sizes."""
-    S = succ.shape[0]
-    first = np.full(n_att, -1, np.int64)
-    period = np.zeros(n_att, np.int64)
-    for s in range(S):
-        if dist[s] == 0:
-            a = label[s]
-            period[a] += 1
-            if first[a] < 0:
-                first[a] = s
-    order = np.argsort(first)
-    newid = np.empty(n_att, np.int32)
-    for i in range(n_att):
-        newid[order[i]] = i
-    basin = np.zeros(n_att, np.int64)
-    for s in range(S):
-        a = newid[label[s]]
-        label[s] = a
-        basin[a] += 1
-    off = np.zeros(n_att + 1, np.int64)
-    for i in range(n_att):
-        off[i + 1] = off[i] + period[order[i]]
-    cyc = np.empty(off[n_att], np.int64)
-    for i in range(n_att):
-        s = first[order[i]]
-        for q in range(off[i], off[i + 1]):
-            cyc[q] = s
-            s = succ[s]
-    return cyc, off, basin
-
-
-def _exhaustive_maps(cl: Clamping, bases: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Successor, canonical attractor id and distance of every local state, for every word (no attractor objects)."""
-    succ = successor_maps(cl, bases)
-    label, dist, n_att = _decompose_all(succ)
-    for w in range(succ.shape[0]):
-        _canonicalize(succ[w], label[w], dist[w], n_att[w])
-    return succ, label, dist
-
-
-# ---------------------------------------------------------------------------- landscapes
+# ---------------------------------------------------------------------------- the one builder
 def _attractor_objects(
-    space: StateSpace, cyc: np.ndarray, off: np.ndarray, basin: np.ndarray, outputs: Sequence[int], word: str
+    space: StateSpace,
+    states: np.ndarray,
+    off: np.ndarray,
+    outputs: Sequence[int],
+    word: str,
+    counts: np.ndarray,
+    *,
+    update: str,
+    n_samples: int | None = None,
+    ci: Sequence[tuple[float, float]] | None = None,
+    weak: np.ndarray | None = None,
 ) -> list[Attractor]:
-    full = space.to_full(cyc)
+    """Attractor objects from flat local states and offsets (attractor ``i`` = ``states[off[i]:off[i+1]]``).
+
+    ``counts[i]`` is attractor ``i``'s exact basin size, or, with ``n_samples``, the number of
+    samples that reached it; ``weak`` the asynchronous weak basin sizes.
+    """
+    full = space.to_full(states)
     outs = np.stack([(full >> j) & 1 for j in outputs], axis=1) if outputs else np.zeros((full.size, 0), np.int64)
     total = space.n_states
     out = []
-    for i in range(basin.size):
+    for i in range(off.size - 1):
         lo, hi = int(off[i]), int(off[i + 1])
         o = tuple(tuple(int(b) for b in row) for row in outs[lo:hi])
+        # synchronous: the moves along the cycle in order; asynchronous: the distinct moves of the states
+        moves = o if update == "synchronous" else sorted(set(o), key=o.index)
+        frac = float(counts[i]) / (total if n_samples is None else n_samples)
         out.append(
             Attractor(
                 word=word,
                 id=i,
                 states=tuple(int(s) for s in full[lo:hi]),
                 outputs=o,
-                behaviour=behaviour_name(o),
-                basin_size=int(basin[i]),
-                basin_fraction=float(basin[i]) / total,
+                behaviour=behaviour_name(moves),
+                basin_size=int(counts[i]) if n_samples is None else frac * total,
+                basin_fraction=frac,
+                estimated=n_samples is not None,
+                ci=None if ci is None else ci[i],
+                weak_basin_size=None if weak is None else int(weak[i]),
+                weak_basin_fraction=None if weak is None else float(weak[i]) / total,
             )
         )
     return out
 
 
-def exhaustive_word_landscapes(
+def _word_landscapes(
     net: BooleanNetwork,
     roles: Roles,
     words: Sequence[tuple[int, ...]] | None,
+    *,
+    update: str = "synchronous",
+    method: str = "exhaustive",
+    sampling: SamplingOptions | None = None,
+    generators: Sequence[np.random.Generator] = (),
 ) -> list[WordLandscape]:
-    """Exhaustive synchronous landscapes of validated words (``None``: the autonomous network).
+    """The landscapes of validated words (``None``: the autonomous network), any update, any method.
 
-    Trusts its arguments (see :func:`synchronous_landscape` for the checked entry).
+    Trusts its arguments (the public entries :func:`synchronous_landscape` and
+    :func:`bnanalysis.asynchronous.asynchronous_landscape` validate them).
 
     Parameters
     ----------
@@ -194,6 +131,13 @@ def exhaustive_word_landscapes(
     roles : Roles
     words : sequence of tuple of int, or None
         Words in ``roles.inputs`` order; None for the autonomous landscape.
+    update : {"synchronous", "asynchronous"}
+    method : {"exhaustive", "sampled"}
+        Sampling is synchronous only.
+    sampling : SamplingOptions
+        With ``method="sampled"``.
+    generators : sequence of Generator
+        With ``method="sampled"``: one per word (one for the autonomous network).
 
     Returns
     -------
@@ -213,12 +157,28 @@ def exhaustive_word_landscapes(
     if not wlist:
         return []
     bases = cl.bases(word_arr)
-    succ = successor_maps(cl, bases)
-    label, dist, n_att = _decompose_all(succ)
+    if update == "synchronous" and method == "exhaustive":
+        succ, label, dist, cycles = exhaustive_basins(cl, bases)
     out = []
     for w, (word, space) in enumerate(zip(wlist, spaces)):
-        cyc, off, basin = _canonicalize(succ[w], label[w], dist[w], n_att[w])
         ws = word_string(word)
+        extra: dict[str, Any] = {}
+        if update == "asynchronous":
+            states, off, strong, weak, strong_map = asynchronous_basins(cl, bases[w])
+            atts = _attractor_objects(space, states, off, roles.outputs, ws, strong, update=update, weak=weak)
+            extra = {"attractor_of": strong_map}
+        elif method == "exhaustive":
+            states, off, basin = cycles[w]
+            atts = _attractor_objects(space, states, off, roles.outputs, ws, basin, update=update)
+            extra = {"successor": succ[w], "attractor_of": label[w], "distance": dist[w]}
+        else:
+            n = int(sampling.n_samples)
+            f = space.n_free
+            x0 = generators[w].integers(0, 1 << f, size=n, dtype=np.int64) if f else np.zeros(n, np.int64)
+            states, off, counts, unresolved = sampled_basins(cl, bases[w], x0, int(sampling.max_steps))
+            ci = [proportion_interval(int(c), n, float(sampling.confidence), sampling.interval) for c in counts]
+            atts = _attractor_objects(space, states, off, roles.outputs, ws, counts, update=update, n_samples=n, ci=ci)
+            extra = {"n_samples": n, "n_unresolved": unresolved, "options": sampling.to_dict()}
         out.append(
             WordLandscape(
                 word=word,
@@ -226,12 +186,10 @@ def exhaustive_word_landscapes(
                 space=space,
                 clamping=cl,
                 base=bases[w],
-                attractors=_attractor_objects(space, cyc, off, basin, roles.outputs, ws),
-                update="synchronous",
-                method="exhaustive",
-                successor=succ[w],
-                attractor_of=label[w],
-                distance=dist[w],
+                attractors=atts,
+                update=update,
+                method=method,
+                **extra,
             )
         )
     return out
@@ -297,8 +255,6 @@ def synchronous_landscape(
     ParameterError
         On bad roles (nodes out of range), words, method or options.
     """
-    from bnanalysis.sampling import SamplingOptions, child_generator, root_seed_sequence, sampled_word_landscapes
-
     roles = resolve_roles(net, coupling, inputs=inputs, outputs=outputs)
     if not roles.m and not (words is None or (isinstance(words, str) and words in ("all", "possible"))):
         raise ParameterError("The 'words' parameter lists words, but the analysis has no input nodes (no coupling, 'inputs' or network inputs).")
@@ -340,19 +296,19 @@ def synchronous_landscape(
     root = None
     if any(not ex for ex, _, _ in plan):
         options["sampling"] = sampling.to_dict()
-        root = root_seed_sequence(rng)
+        root = seed_sequence(rng)
         if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
             options["seed"] = int(rng)
     word_ls: list[WordLandscape] = []
     auto_l: WordLandscape | None = None
     for ex, f, ws in plan:
         if ex:
-            res = exhaustive_word_landscapes(net, roles, ws)
+            res = _word_landscapes(net, roles, ws)
         else:
             # child streams by word index (the autonomous network: index 2**m), so that a word's
             # estimate does not depend on which other words were asked for
             idx = [word_index(w) for w in ws] if ws is not None else [1 << roles.m]
-            res = sampled_word_landscapes(net, roles, ws, sampling, [child_generator(root, i) for i in idx])
+            res = _word_landscapes(net, roles, ws, method="sampled", sampling=sampling, generators=[child_generator(root, i) for i in idx])
         if ws is None:
             auto_l = res[0]
         else:

@@ -21,7 +21,6 @@ recomputed from the network on demand after :func:`read_landscape_json`).
 from __future__ import annotations
 
 import json
-import math
 import os
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -32,8 +31,10 @@ import pandas as pd
 
 from logs.atomic import atomic_write, atomic_write_text
 from logs.errors import ParameterError
+from logs.jsonable import json_dumps
 from sim.coupling import Coupling
 from sim.network import BooleanNetwork
+from bnanalysis.basins import exhaustive_maps, strong_basin_map
 from bnanalysis.dynamics import Clamping, find_cycles
 from bnanalysis.state_space import StateSpace, parse_state, parse_word, state_string, word_string
 
@@ -272,16 +273,12 @@ class WordLandscape:
     def _maps(self) -> None:
         if self._attractor_of is not None or self.method != "exhaustive":
             return
-        # read back from JSON: recompute from the network
+        # read back from JSON: recompute from the network with the basin kernels (a floor below)
         if self.update == "synchronous":
-            from bnanalysis.attractors import _exhaustive_maps
-
-            succ, lab, dist = _exhaustive_maps(self.clamping, self.base[None, :])
+            succ, lab, dist = exhaustive_maps(self.clamping, self.base[None, :])
             self._successor, self._attractor_of, self._distance = succ[0], lab[0], dist[0]
         else:
-            from bnanalysis.asynchronous import _strong_basin_map
-
-            self._attractor_of = _strong_basin_map(self)
+            self._attractor_of = strong_basin_map(self.clamping, self.base)
 
     @property
     def has_maps(self) -> bool:
@@ -611,31 +608,9 @@ class Landscape:
         write_attractors_csv(self, path, overwrite=overwrite)
 
 
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
-def _clean(o: Any) -> Any:
-    """NaN/inf -> None, recursively (JSON has no NaN)."""
-    if isinstance(o, float) and not math.isfinite(o):
-        return None
-    if isinstance(o, dict):
-        return {k: _clean(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_clean(v) for v in o]
-    return o
-
-
 def write_landscape_json(landscape: Landscape, path: str | os.PathLike[str], *, overwrite: bool = True) -> None:
-    """Write a landscape as JSON (atomically; see the module docstring for the format)."""
-    text = json.dumps(_clean(landscape.to_dict()), indent=1, default=_json_default)
-    atomic_write_text(path, text + "\n", overwrite=overwrite)
+    """Write a landscape as strict JSON (atomically, through :func:`logs.jsonable.json_dumps`; NaN -> null)."""
+    atomic_write_text(path, json_dumps(landscape.to_dict(), name="landscape", indent=1) + "\n", overwrite=overwrite)
 
 
 def read_landscape_json(path: str | os.PathLike[str]) -> Landscape:
