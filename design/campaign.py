@@ -7,9 +7,13 @@ workers or on the order in which runs finish.  Each run writes its own directory
 campaign started again on the same directory keeps every finished run and only runs the rest.
 
 Outputs in ``DIR``: ``campaign.json`` (configuration, seed, run seeds), ``runs.csv``/``runs.parquet``
-(one row per run: seed, medians and quartiles of training and test error, success flags),
-``trials.csv``/``trials.parquet`` (one row per run, set and trial: the error),
-``figure4_training.png`` and ``figure4_testing.png`` (the paper's Figure 4), and ``summary.txt``.
+(one row per run: seed, medians and quartiles of training and test error, medians of the two error
+parts, ``behaviour``, success flags; :data:`RUN_COLUMNS`), ``trials.csv``/``trials.parquet`` (one row
+per run, set and trial: the error and its phototaxis and antiphototaxis parts, :mod:`design.behaviour`),
+``figure4_training.png`` and ``figure4_testing.png`` (the paper's Figure 4, runs coloured by
+behaviour, with the hand-made solver's and the random networks' levels), ``levels.json`` (those
+levels) and ``summary.txt`` (counts with Clopper–Pearson intervals, Fisher's exact test against the
+paper, medians with bootstrap intervals; :mod:`design.stats`).
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ from logs.errors import BNRoboticsError, ParameterError
 from logs.jsonable import json_dumps
 from sim.rng import spawn_seeds
 
-__all__ = ["CampaignResult", "SchedulerError", "dask_client", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "campaign_tables"]
+__all__ = ["CampaignResult", "SchedulerError", "dask_client", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "PAPER", "campaign_tables", "campaign_levels", "summary_lines", "RUN_COLUMNS"]
 
 log = logging.getLogger(__name__)
 
@@ -41,8 +45,6 @@ GOOD_ERROR = 0.11
 SUCCESS_ERROR = 0.25
 """A run is *successful* when its median training and test errors are both below this (assumed: the
 paper's successful runs are well separated from the ≈ 0.5 'phototaxis only' ones)."""
-PHOTOTAXIS_BAND = (0.4, 0.6)
-"""A run 'only does phototaxis' when its median test error is in this band (assumed)."""
 
 
 class SchedulerError(BNRoboticsError, OSError):
@@ -169,33 +171,77 @@ def run_campaign(
     return summarise(out, runs, failed)
 
 
+def _run_parts(run_dir: Path, res: dict) -> dict[str, dict[str, np.ndarray]]:
+    """Error and both parts of every training and test trial of a finished run, from its files.
+
+    The final network (``network.json``), the trial sets (``sets.json``) and the configuration
+    (``result.json``) are read back and the trials re-simulated with the kernel (a few milliseconds);
+    the errors must equal those stored in ``result.json`` (else the files do not belong together).
+    """
+    from design.behaviour import trial_parts
+    from design.objective import TrialSets
+    from sim.network_io import load_network
+
+    config = DesignConfig.from_dict(res["config"])
+    sets = TrialSets.from_dict(json.loads((run_dir / "sets.json").read_text())[-1])
+    net = load_network(run_dir / "network.json")
+    out = {}
+    for which, specs, stored in (("train", sets.train, res["train_errors"]), ("test", sets.test, res["test_errors"])):
+        parts = trial_parts(net, specs, task=config.test_task, coupling=config.coupling, world=config.world)
+        if not np.allclose(parts["error"], np.asarray(stored, dtype=np.float64), rtol=0, atol=1e-12):
+            raise BNRoboticsError(f"The run in {str(run_dir)!r}: its {which} errors re-simulated from network.json and sets.json "
+                                  "differ from those in result.json; the run's files do not belong together.")
+        out[which] = parts
+    return out
+
+
+RUN_COLUMNS = ["run", "seed", "train_mean", "train_median", "train_q1", "train_q3", "train_median_photo", "train_median_anti",
+               "test_mean", "test_median", "test_q1", "test_q3", "test_median_photo", "test_median_anti",
+               "behaviour", "train_behaviour", "success", "good", "phototaxis_only", "phase1_end_error", "seconds", "saved_fraction"]
+"""Columns of ``runs.csv``: errors and parts are medians (or means / quartiles) over a set's trials;
+``behaviour`` is from the test medians of the parts (training when there is no test set)."""
+
+
 def campaign_tables(out: str | os.PathLike, runs: int) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The per-run and per-trial tables of the finished runs in ``out``."""
+    """The per-run and per-trial tables of the finished runs in ``out``.
+
+    ``trials`` has one row per run, set and trial with the error and its two parts (``photo``,
+    ``anti``; :mod:`design.behaviour`).  ``runs`` has the columns :data:`RUN_COLUMNS`.
+    """
+    from design.behaviour import set_parts
+
     out = Path(out)
     rows, trows = [], []
     for i in range(runs):
-        res = load_result(out / "runs" / f"run_{i:03d}")
+        run_dir = out / "runs" / f"run_{i:03d}"
+        res = load_result(run_dir)
         if res is None:
             continue
-        tr, te = np.asarray(res["train_errors"]), np.asarray(res["test_errors"])
-        row = {"run": i, "seed": res["seed"], "train_mean": tr.mean(), "train_median": np.median(tr),
-               "train_q1": np.quantile(tr, 0.25), "train_q3": np.quantile(tr, 0.75)}
-        if te.size:
-            row.update({"test_mean": te.mean(), "test_median": np.median(te), "test_q1": np.quantile(te, 0.25), "test_q3": np.quantile(te, 0.75)})
-        else:
-            row.update({"test_mean": np.nan, "test_median": np.nan, "test_q1": np.nan, "test_q3": np.nan})
+        parts = _run_parts(run_dir, res)
+        tr, te = parts["train"]["error"], parts["test"]["error"]
+        row = {"run": i, "seed": res["seed"], "train_mean": tr.mean()}
+        for which, p in parts.items():
+            s = set_parts(p["error"], p["photo"], p["anti"])
+            row.update({f"{which}_median": s["median"], f"{which}_q1": s["q1"], f"{which}_q3": s["q3"],
+                        f"{which}_median_photo": s["median_photo"], f"{which}_median_anti": s["median_anti"],
+                        f"{which}_behaviour": s["behaviour"]})
+        row["test_mean"] = te.mean() if te.size else np.nan
         med_test = row["test_median"] if te.size else row["train_median"]
+        row["behaviour"] = row["test_behaviour"] if te.size else row["train_behaviour"]
         row["success"] = bool(row["train_median"] < SUCCESS_ERROR and med_test < SUCCESS_ERROR)
         row["good"] = bool(med_test < GOOD_ERROR)
-        row["phototaxis_only"] = bool(PHOTOTAXIS_BAND[0] <= med_test <= PHOTOTAXIS_BAND[1])
+        row["phototaxis_only"] = row["behaviour"] == "phototaxis only"
+        ends = res.get("phase_end_errors") or []
+        row["phase1_end_error"] = ends[0] if len(ends) > 1 else np.nan
         row["seconds"] = res.get("seconds")
         row["saved_fraction"] = res.get("saved_fraction")
         rows.append(row)
-        trows += [{"run": i, "seed": res["seed"], "set": "train", "trial": j, "error": e} for j, e in enumerate(tr)]
-        trows += [{"run": i, "seed": res["seed"], "set": "test", "trial": j, "error": e} for j, e in enumerate(te)]
-    cols = ["run", "seed", "train_mean", "train_median", "train_q1", "train_q3", "test_mean", "test_median", "test_q1",
-            "test_q3", "success", "good", "phototaxis_only", "seconds", "saved_fraction"]
-    return pd.DataFrame(rows, columns=cols), pd.DataFrame(trows, columns=["run", "seed", "set", "trial", "error"])
+        for which in ("train", "test"):
+            p = parts[which]
+            trows += [{"run": i, "seed": res["seed"], "set": which, "trial": j, "error": p["error"][j],
+                       "photo": p["photo"][j], "anti": p["anti"][j]} for j in range(p["error"].size)]
+    return (pd.DataFrame(rows, columns=RUN_COLUMNS),
+            pd.DataFrame(trows, columns=["run", "seed", "set", "trial", "error", "photo", "anti"]))
 
 
 def _write_table(df: pd.DataFrame, base: Path) -> None:
@@ -205,6 +251,98 @@ def _write_table(df: pd.DataFrame, base: Path) -> None:
         df.to_parquet(f, index=False)
 
 
+PAPER = {"success": (4, 30), "good": (3, 30)}
+"""The paper's counts: 4/30 successful runs, 3/30 with median test error < 0.11."""
+
+
+def campaign_levels(out: str | os.PathLike, runs_df: pd.DataFrame) -> dict:
+    """The baselines' levels on a campaign's own trials: the hand-made solver and the random networks.
+
+    The solver is :func:`design.baselines.solver_network` for the campaign's coupling; the random
+    networks are the finished runs' starting networks (``initial_network.json``: random networks of
+    the campaign's kind).  Both are run on the first finished run's training and test sets with the
+    campaign's task and world.
+
+    Returns
+    -------
+    dict with, per set (``train``, ``test``): ``solver_median`` (median error over the trials),
+    ``solver_behaviour``, ``random_median`` (median over networks of each network's median error),
+    ``random_behaviours`` (label -> count); empty when no run has finished.
+    """
+    from design.baselines import solver_network
+    from design.behaviour import set_parts, trial_parts
+    from design.objective import TrialSets
+    from sim.network_io import load_network
+
+    out = Path(out)
+    if not len(runs_df):
+        return {}
+    first = out / "runs" / f"run_{int(runs_df['run'].iloc[0]):03d}"
+    res = load_result(first)
+    config = DesignConfig.from_dict(res["config"])
+    sets = TrialSets.from_dict(json.loads((first / "sets.json").read_text())[-1])
+    kw = {"task": config.test_task, "coupling": config.coupling, "world": config.world}
+    solver = solver_network(config.coupling)
+    randoms = [load_network(out / "runs" / f"run_{int(i):03d}" / "initial_network.json") for i in runs_df["run"]]
+    levels: dict = {}
+    for which in ("train", "test"):
+        specs = getattr(sets, which)
+        if not specs:
+            continue
+        p = trial_parts(solver, specs, **kw)
+        s = set_parts(p["error"], p["photo"], p["anti"])
+        meds, labels = [], []
+        for net in randoms:
+            d = trial_parts(net, specs, **kw)
+            q = set_parts(d["error"], d["photo"], d["anti"])
+            meds.append(q["median"])
+            labels.append(q["behaviour"])
+        levels[which] = {"solver_median": s["median"], "solver_behaviour": s["behaviour"],
+                         "random_median": float(np.median(meds)), "random_medians": meds,
+                         "random_behaviours": {b: labels.count(b) for b in sorted(set(labels))}}
+    return levels
+
+
+def summary_lines(runs_df: pd.DataFrame, levels: dict | None = None, *, paper: bool = True) -> list[str]:
+    """The summary of a campaign's runs: counts with Clopper–Pearson 95 % intervals (and Fisher's exact
+    test against the paper), behaviours, medians over runs with bootstrap 95 % intervals, baseline levels."""
+    from design.behaviour import BEHAVIOURS, PART_OK
+    from design.stats import fisher, fmt_count, fmt_median
+
+    n = len(runs_df)
+    if not n:
+        return []
+    test = runs_df["test_median"].fillna(runs_df["train_median"])
+    k_s, k_g = int(runs_df["success"].sum()), int(runs_df["good"].sum())
+    ps = f"   [paper: 4/30, Fisher p = {fisher(k_s, n, *PAPER['success']):.2f}]" if paper else ""
+    pg = f"   [paper: 3/30, Fisher p = {fisher(k_g, n, *PAPER['good']):.2f}]" if paper else ""
+    lines = [
+        "counts: k/n [Clopper-Pearson 95 % interval of the proportion]; medians: m [bootstrap 95 % interval]",
+        f"successful (median training and test error < {SUCCESS_ERROR}): {fmt_count(k_s, n)}{ps}",
+        f"median test error < {GOOD_ERROR}: {fmt_count(k_g, n)}{pg}",
+        f"behaviour on the test set (median phototaxis / antiphototaxis part < {PART_OK}):",
+    ]
+    for b in BEHAVIOURS:
+        lines.append(f"  {b}: {fmt_count(int((runs_df['behaviour'] == b).sum()), n)}")
+    lines += [
+        f"median over runs of the median test error: {fmt_median(test)}",
+        f"median over runs of the median training error: {fmt_median(runs_df['train_median'])}",
+        f"median over runs of the median test phototaxis part: {fmt_median(runs_df['test_median_photo'].fillna(runs_df['train_median_photo']))}",
+        f"median over runs of the median test antiphototaxis part: {fmt_median(runs_df['test_median_anti'].fillna(runs_df['train_median_anti']))}",
+    ]
+    if runs_df["phase1_end_error"].notna().any():
+        lines.append(f"phase-1 end (mean training error, T = 500, no clap), median over runs: {fmt_median(runs_df['phase1_end_error'])}")
+    best = int(runs_df.loc[test.idxmin(), "run"])
+    lines.append(f"best run: {best} (median test error {test.min():.3f}, {runs_df.loc[test.idxmin(), 'behaviour']})")
+    for which, name in (("test", "test"), ("train", "training")):
+        lv = (levels or {}).get(which)
+        if lv:
+            rb = ", ".join(f"{b} {c}" for b, c in lv["random_behaviours"].items())
+            lines.append(f"baselines on the {name} set: hand-made solver median {lv['solver_median']:.3f} ({lv['solver_behaviour']}); "
+                         f"the {len(lv['random_medians'])} random starting networks: median of medians {lv['random_median']:.3f} ({rb})")
+    return lines
+
+
 def summarise(out: str | os.PathLike, runs: int, failed: dict[int, str] | None = None) -> CampaignResult:
     """Write the tables, Figure 4 and the summary of the finished runs in ``out``."""
     out = Path(out)
@@ -212,20 +350,16 @@ def summarise(out: str | os.PathLike, runs: int, failed: dict[int, str] | None =
     runs_df, trials_df = campaign_tables(out, runs)
     _write_table(runs_df, out / "runs")
     _write_table(trials_df, out / "trials")
+    levels = campaign_levels(out, runs_df)
     if len(runs_df):
-        figure4(trials_df, runs_df, out, threshold=GOOD_ERROR)
+        figure4(trials_df, runs_df, out, threshold=GOOD_ERROR, levels=levels)
     n = len(runs_df)
     lines = [
         f"campaign in {out}: {n}/{runs} runs finished" + (f", {len(failed)} failed ({sorted(failed)})" if failed else ""),
+        *summary_lines(runs_df, levels),
     ]
-    if n:
-        lines += [
-            f"successful (median training and test error < {SUCCESS_ERROR}): {int(runs_df['success'].sum())}/{n}   [paper: 4/30]",
-            f"median test error < {GOOD_ERROR}: {int(runs_df['good'].sum())}/{n}   [paper: 3/30]",
-            f"phototaxis only (median test error in {list(PHOTOTAXIS_BAND)}): {int(runs_df['phototaxis_only'].sum())}/{n}   [paper: the other runs, E ≈ 0.5]",
-            f"best run: {int(runs_df.loc[runs_df['test_median'].fillna(runs_df['train_median']).idxmin(), 'run'])} "
-            f"(median test error {runs_df['test_median'].min():.3f})",
-        ]
     text = "\n".join(lines)
     atomic_write_text(out / "summary.txt", text + "\n")
+    if levels:
+        atomic_write_text(out / "levels.json", json_dumps(levels, indent=1))
     return CampaignResult(runs_df, trials_df, failed, out, text)

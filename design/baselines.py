@@ -1,0 +1,207 @@
+"""Baseline controllers, judged like designed networks: what a result has to beat and what it is near.
+
+Hand-made networks (built for any :class:`sim.coupling.Coupling`; nodes beyond the coupling's are
+the controller's own):
+
+* ``solver`` -- turns towards the light by the sector until the clap, away from it afterwards; the
+  clap is latched in two extra nodes (``a = sound OR b``, ``b = a OR sound``).  Shipped for the paper's
+  coupling as ``design/data/solver.bnet`` (:func:`shipped`).
+* ``phototaxis`` -- the same wheels before the clap, and it ignores the clap (``design/data/phototaxis.bnet``).
+* ``spin`` -- right wheel on, left off: pivots on the spot (its centre moves on a circle of radius L/2).
+* ``straight`` -- both wheels on: drives straight into a wall and stays there.
+
+Random baselines (the campaign's kind: N, K, bias of a :class:`design.config.DesignConfig`):
+
+* ``random`` -- random networks (:func:`design.descent.initial_network`; in a campaign, its runs'
+  starting networks are exactly these);
+* ``random search`` -- per run, as many random networks as the descent's evaluation budget
+  (``config.total_iterations``), each evaluated on the last phase's training set; the best one
+  (lowest mean training error) is tested.  Early rejection against the best so far is exact (a
+  rejected network's mean error is above the best), so it changes the cost, not the result.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from logs.errors import ParameterError
+from sim.coupling import Coupling
+from sim.network import BooleanNetwork
+
+__all__ = [
+    "HAND_MADE",
+    "solver_network",
+    "phototaxis_network",
+    "spin_network",
+    "straight_network",
+    "hand_made",
+    "shipped",
+    "random_search",
+]
+
+# wheels (left, right) by light sector 1..8 (1 = light ahead, 3 = on the right, 7 = on the left)
+_TOWARDS = {1: (1, 1), 2: (1, 0), 3: (1, 0), 4: (1, 0), 5: (1, 0), 6: (0, 1), 7: (0, 1), 8: (0, 1)}
+_AWAY = {1: (1, 0), 2: (0, 1), 3: (0, 1), 4: (0, 1), 5: (1, 1), 6: (1, 0), 7: (1, 0), 8: (1, 0)}
+
+HAND_MADE: tuple[str, ...] = ("solver", "phototaxis", "spin", "straight")
+"""The hand-made controllers, by name."""
+
+
+def _frame(coupling: Coupling, extra: int) -> tuple[int, list, list]:
+    nodes = coupling.input_nodes + coupling.output_nodes
+    n = max(nodes) + 1 + extra
+    regs: list = [()] * n
+    tabs: list = [[0]] * n
+    return n, regs, tabs
+
+
+def _sector_wheels(coupling: Coupling, latch: int | None) -> tuple[list, list]:
+    """Regulators and tables of the two wheels: by the light code (and the latch, most significant)."""
+    code = coupling.code_table
+    by_bits = {tuple(int(b) for b in code[s]): s for s in range(1, 9)}
+    light = list(coupling.light)
+    regs = ([latch] if latch is not None else []) + light
+    tabs = []
+    for wheel in (0, 1):
+        t = []
+        for row in range(1 << len(regs)):
+            bits = tuple((row >> (3 - b)) & 1 for b in range(4))
+            s = by_bits.get(bits)
+            after = latch is not None and (row >> 4) & 1
+            t.append(0 if s is None else (_AWAY if after else _TOWARDS)[s][wheel])
+        tabs.append(t)
+    return regs, tabs
+
+
+def _net(n: int, regs: list, tabs: list, coupling: Coupling, name: str) -> BooleanNetwork:
+    return BooleanNetwork(regs, tabs, inputs=coupling.input_nodes, outputs=coupling.output_nodes, metadata={"origin": f"hand-made {name}"})
+
+
+def solver_network(coupling: Coupling | None = None) -> BooleanNetwork:
+    """The hand-made network that does the task (see the module docstring).
+
+    Examples
+    --------
+    >>> net = solver_network()
+    >>> net.n, net.regulators[5], net.regulators[7]
+    (9, (7, 1, 2, 3, 4), (0, 8))
+    """
+    c = coupling or Coupling()
+    n, regs, tabs = _frame(c, 2)
+    a, b = n - 2, n - 1
+    wr, wt = _sector_wheels(c, a)
+    for wheel, t in zip((c.left, c.right), wt):
+        regs[wheel], tabs[wheel] = tuple(wr), t
+    regs[a], tabs[a] = (c.sound, b), [0, 1, 1, 1]
+    regs[b], tabs[b] = (a, c.sound), [0, 1, 1, 1]
+    return _net(n, regs, tabs, c, "solver")
+
+
+def phototaxis_network(coupling: Coupling | None = None) -> BooleanNetwork:
+    """Phototaxis by the light sector; ignores the clap."""
+    c = coupling or Coupling()
+    n, regs, tabs = _frame(c, 0)
+    wr, wt = _sector_wheels(c, None)
+    for wheel, t in zip((c.left, c.right), wt):
+        regs[wheel], tabs[wheel] = tuple(wr), t
+    return _net(n, regs, tabs, c, "phototaxis")
+
+
+def _constant(c: Coupling, left: int, right: int, name: str) -> BooleanNetwork:
+    n, regs, tabs = _frame(c, 0)
+    tabs[c.left], tabs[c.right] = [left], [right]
+    return _net(n, regs, tabs, c, name)
+
+
+def spin_network(coupling: Coupling | None = None) -> BooleanNetwork:
+    """Right wheel on, left wheel off, always: the robot pivots on the spot."""
+    return _constant(coupling or Coupling(), 0, 1, "spin")
+
+
+def straight_network(coupling: Coupling | None = None) -> BooleanNetwork:
+    """Both wheels on, always: straight ahead until a wall."""
+    return _constant(coupling or Coupling(), 1, 1, "straight")
+
+
+def hand_made(name: str, coupling: Coupling | None = None) -> BooleanNetwork:
+    """The hand-made controller ``name`` (one of :data:`HAND_MADE`) for ``coupling``."""
+    builders: dict[str, Callable[[Coupling | None], BooleanNetwork]] = {
+        "solver": solver_network, "phototaxis": phototaxis_network, "spin": spin_network, "straight": straight_network}
+    if name not in builders:
+        raise ParameterError(f"The 'controller' parameter must be one of {list(HAND_MADE)}; got {name!r}.")
+    return builders[name](coupling)
+
+
+def shipped(name: str) -> BooleanNetwork:
+    """The shipped file ``design/data/<name>.bnet`` ('solver' or 'phototaxis', for the paper's coupling)."""
+    from sim.network_io import from_bnet
+
+    if name not in ("solver", "phototaxis"):
+        raise ParameterError(f"The 'name' parameter must be 'solver' or 'phototaxis'; got {name!r}.")
+    return from_bnet(resources.files("design").joinpath("data", f"{name}.bnet").read_text())
+
+
+def data_path(name: str) -> Path:
+    """Path of a shipped network file (for ``bnrobot record``, viewers, ...)."""
+    return Path(str(resources.files("design").joinpath("data", f"{name}.bnet")))
+
+
+def random_search(config, seed: int, *, budget: int | None = None, sets=None, progress: Callable[[int, float], None] | None = None) -> tuple[BooleanNetwork, float, int]:
+    """Random search at the descent's evaluation budget.
+
+    Parameters
+    ----------
+    config : design.config.DesignConfig
+        Network kind (N, K, bias, coupling), world, and the last phase's task and training set.
+    seed : int
+        The search's seed; candidate ``i`` is ``initial_network(config, s_i)`` with ``s_i`` the
+        ``i``-th seed spawned from it.
+    budget : int, optional
+        Candidate networks; default ``config.total_iterations`` (25,000 for the paper).
+    sets : design.objective.TrialSets, optional
+        Default: the last phase's sets of ``config``.
+
+    Returns
+    -------
+    (best network, its mean training error, candidates evaluated)
+    """
+    from design.descent import initial_network
+    from design.pipeline import design_sets
+    from sim.kernel import evaluate, kernel_network
+    from sim.rng import spawn_seeds
+    from sim.trials import batch_of
+
+    budget = config.total_iterations if budget is None else budget
+    if not isinstance(budget, (int, np.integer)) or budget < 1:
+        raise ParameterError(f"The 'budget' parameter must be a positive int; got {budget!r}.")
+    sets = sets if sets is not None else design_sets(config)[-1]
+    task = sets.task
+    batch = batch_of(list(sets.train), task.steps, config.world, task.alpha, config.n_nodes)
+    best, best_err = None, np.inf
+    for i, s in enumerate(spawn_seeds(seed, int(budget))):
+        net = initial_network(config, s)
+        kn = kernel_network(net, config.coupling)
+        ev = evaluate(kn, batch, config.coupling, config.world, bound=None if best is None else best_err)
+        if not ev.rejected and ev.mean_error < best_err:
+            best, best_err = net, ev.mean_error
+        if progress is not None:
+            progress(i, best_err)
+    return best, float(best_err), int(budget)
+
+
+def random_networks(config, seed: int, n: int) -> list[BooleanNetwork]:
+    """``n`` random networks of the campaign's kind (the ``i``-th from the ``i``-th spawned seed)."""
+    from design.descent import initial_network
+    from sim.rng import spawn_seeds
+
+    return [initial_network(config, s) for s in spawn_seeds(seed, n)]
+
+
+def _check_names(names: Sequence[str]) -> None:
+    for n in names:
+        if n not in HAND_MADE:
+            raise ParameterError(f"The 'controller' parameter must be one of {list(HAND_MADE)}; got {n!r}.")
