@@ -23,7 +23,6 @@ Random baselines (the campaign's kind: N, K, bias of a :class:`design.config.Des
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +39,8 @@ __all__ = [
     "straight_network",
     "hand_made",
     "shipped",
+    "data_path",
+    "random_networks",
     "random_search",
 ]
 
@@ -142,12 +143,12 @@ def shipped(name: str) -> BooleanNetwork:
 
     if name not in ("solver", "phototaxis"):
         raise ParameterError(f"The 'name' parameter must be 'solver' or 'phototaxis'; got {name!r}.")
-    return from_bnet(resources.files("design").joinpath("data", f"{name}.bnet").read_text())
+    return from_bnet(data_path(name).read_text())
 
 
 def data_path(name: str) -> Path:
-    """Path of a shipped network file (for ``bnrobot record``, viewers, ...)."""
-    return Path(str(resources.files("design").joinpath("data", f"{name}.bnet")))
+    """Path of a shipped network file ``design/data/<name>.bnet`` (package data; for ``bnrobot record``, viewers, ...)."""
+    return Path(__file__).resolve().parent / "data" / f"{name}.bnet"
 
 
 def random_search(config, seed: int, *, budget: int | None = None, sets=None, progress: Callable[[int, float], None] | None = None) -> tuple[BooleanNetwork, float, int]:

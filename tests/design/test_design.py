@@ -193,7 +193,7 @@ def test_campaign_resume_and_tables(tmp_path):
     pd.testing.assert_frame_equal(r1.trials, r2.trials)
     assert pd.read_csv(tmp_path / "runs.csv")["run"].tolist() == [0, 1, 2]
     assert (tmp_path / "figure4_training.png").stat().st_size > 1000 and (tmp_path / "figure4_testing.png").is_file()
-    assert "successful" in r2.summary and "[paper: 4/30]" in r2.summary
+    assert "successful" in r2.summary and "[paper: 4/30, Fisher p = " in r2.summary
     with pytest.raises(ParameterError, match="different seed"):
         run_campaign(cfg, tmp_path, runs=3, seed=6, workers=0, record=False)
 
