@@ -41,6 +41,9 @@ __all__ = [
     "shipped",
     "data_path",
     "random_networks",
+    "evaluate_baselines",
+    "write_baselines",
+    "BASELINE_COLUMNS",
     "random_search",
 ]
 
@@ -200,6 +203,139 @@ def random_networks(config, seed: int, n: int) -> list[BooleanNetwork]:
     from sim.rng import spawn_seeds
 
     return [initial_network(config, s) for s in spawn_seeds(seed, n)]
+
+
+BASELINE_COLUMNS = ["controller", "networks", "median_error", "q1_error", "q3_error", "median_error_ci_low", "median_error_ci_high",
+                    "median_photo", "median_anti", "behaviour", "solved", "phototaxis_only", "antiphototaxis_only", "neither"]
+"""Columns of ``baselines.csv``.  One network: medians and quartiles over the test trials, the median's
+bootstrap interval over the trials.  A group (``random``, ``random search``): per network the median over
+the trials, then the median and quartiles over the networks (and the bootstrap interval over them);
+``behaviour`` is the label of the median parts and the last four columns count the networks' labels."""
+
+
+def _row(name: str, per_net: list[dict], trial_errors: np.ndarray | None) -> dict:
+    from design.behaviour import BEHAVIOURS, classify
+    from design.stats import median_ci
+
+    meds = np.array([r["median"] for r in per_net])
+    photo = float(np.median([r["median_photo"] for r in per_net]))
+    anti = float(np.nanmedian([r["median_anti"] for r in per_net]))
+    if len(per_net) == 1:
+        e = trial_errors
+        q1, q3, med = float(np.quantile(e, 0.25)), float(np.quantile(e, 0.75)), float(np.median(e))
+        lo, hi = median_ci(e)
+        label = per_net[0]["behaviour"]
+    else:
+        q1, q3, med = float(np.quantile(meds, 0.25)), float(np.quantile(meds, 0.75)), float(np.median(meds))
+        lo, hi = median_ci(meds)
+        label = classify(photo, anti)
+    labels = [r["behaviour"] for r in per_net]
+    counts = {b.replace(" ", "_"): labels.count(b) for b in BEHAVIOURS}
+    return {"controller": name, "networks": len(per_net), "median_error": med, "q1_error": q1, "q3_error": q3,
+            "median_error_ci_low": lo, "median_error_ci_high": hi, "median_photo": photo, "median_anti": anti,
+            "behaviour": label, **counts}
+
+
+def _search_task(config_dict: dict, seed: int, budget: int) -> dict:
+    """Worker task: one random search (importable, so Dask can pickle it); returns the best network as a dict."""
+    from design.config import DesignConfig
+    from sim.network_io import network_to_dict
+
+    net, err, n = random_search(DesignConfig.from_dict(config_dict), seed, budget=budget)
+    return {"network": network_to_dict(net), "train_error": err, "evaluated": n, "seed": int(seed)}
+
+
+def evaluate_baselines(config, *, n_random: int = 30, search_runs: int = 10, budget: int | None = None, seed: int = 0,
+                       workers: int = 0, scheduler: str | None = None, progress: Callable[[str], None] | None = None):
+    """Every baseline on the test set of ``config`` (the last phase's task, its world and coupling).
+
+    Parameters
+    ----------
+    config : design.config.DesignConfig
+    n_random : int, default=30
+        Random networks (``initial_network(config, s)`` for the seeds ``spawn_seeds(seed, n_random)``:
+        with ``seed`` = a campaign's seed these are its runs' starting networks).
+    search_runs : int, default=10
+        Random-search runs (0: none), each of ``budget`` candidates (default the descent's iterations).
+    seed : int, default=0
+    workers, scheduler :
+        Random-search runs on Dask as in :func:`design.campaign.run_campaign` (``workers=0``: in this process).
+
+    Returns
+    -------
+    (table, networks) : DataFrames -- ``table`` has :data:`BASELINE_COLUMNS`; ``networks`` one row per
+    network evaluated (controller, index, seed, medians of error and parts, behaviour, training error of
+    a random search's best network).
+    """
+    import pandas as pd
+
+    from design.behaviour import set_parts, trial_parts
+    from design.pipeline import design_sets
+    from sim.network_io import network_from_dict
+    from sim.rng import spawn_seeds
+
+    for name, v in (("n_random", n_random), ("search_runs", search_runs)):
+        if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 0:
+            raise ParameterError(f"The '{name}' parameter must be a non-negative int; got {v!r}.")
+    sets = design_sets(config)[-1]
+    if not sets.test:
+        raise ParameterError("The configuration's 'n_test' is 0; baselines are evaluated on the test set.")
+    kw = {"task": sets.task, "coupling": config.coupling, "world": config.world}
+    rows, nets = [], []
+
+    def judge(name, net_list, extra=None):
+        per, errs = [], None
+        for j, net in enumerate(net_list):
+            p = trial_parts(net, sets.test, **kw)
+            r = set_parts(p["error"], p["photo"], p["anti"])
+            per.append(r)
+            errs = p["error"]
+            nets.append({"controller": name, "index": j, **(extra[j] if extra else {}), "median_error": r["median"],
+                         "median_photo": r["median_photo"], "median_anti": r["median_anti"], "behaviour": r["behaviour"]})
+        rows.append(_row(name, per, errs))
+        if progress:
+            progress(name)
+
+    for name in HAND_MADE:
+        judge(name, [hand_made(name, config.coupling)])
+    if n_random:
+        seeds = spawn_seeds(seed, n_random)
+        judge("random", random_networks(config, seed, n_random), [{"seed": s} for s in seeds])
+    if search_runs:
+        budget = config.total_iterations if budget is None else budget
+        sseeds = spawn_seeds(spawn_seeds(seed, 2)[1], search_runs)
+        cfg = config.to_dict()
+        if workers == 0 and not scheduler:
+            found = [_search_task(cfg, s, budget) for s in sseeds]
+        else:
+            from design.campaign import dask_client
+
+            client, cluster = dask_client(scheduler, workers)
+            try:
+                futs = [client.submit(_search_task, cfg, s, budget, pure=False) for s in sseeds]
+                found = client.gather(futs)
+            finally:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+        judge(f"random search ({budget})", [network_from_dict(f["network"]) for f in found],
+              [{"seed": f["seed"], "train_error": f["train_error"]} for f in found])
+    return pd.DataFrame(rows, columns=BASELINE_COLUMNS), pd.DataFrame(nets)
+
+
+def write_baselines(out, config, **kw):
+    """:func:`evaluate_baselines`, written to ``out/baselines.csv`` and ``out/baseline_networks.csv`` (atomically)."""
+    from logs.atomic import atomic_write, atomic_write_text
+    from logs.jsonable import json_dumps
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    table, nets = evaluate_baselines(config, **kw)
+    for df, name in ((table, "baselines.csv"), (nets, "baseline_networks.csv")):
+        with atomic_write(out / name, "w") as f:
+            df.to_csv(f, index=False)
+    atomic_write_text(out / "baselines.json", json_dumps({"config": config.to_dict(), **{k: v for k, v in kw.items() if k != "progress"}}, indent=1))
+    return table, nets
 
 
 def _check_names(names: Sequence[str]) -> None:

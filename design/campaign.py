@@ -36,7 +36,7 @@ from logs.errors import BNRoboticsError, ParameterError
 from logs.jsonable import json_dumps
 from sim.rng import spawn_seeds
 
-__all__ = ["CampaignResult", "SchedulerError", "dask_client", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "PAPER", "campaign_tables", "campaign_levels", "summary_lines", "RUN_COLUMNS"]
+__all__ = ["RunJob", "prepare_campaign", "execute_runs", "CampaignResult", "SchedulerError", "dask_client", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "PAPER", "campaign_tables", "campaign_levels", "summary_lines", "RUN_COLUMNS"]
 
 log = logging.getLogger(__name__)
 
@@ -97,6 +97,102 @@ def _check_campaign_file(out: Path, header: dict) -> None:
     atomic_write_text(p, json_dumps(header, indent=1))
 
 
+@dataclass(frozen=True)
+class RunJob:
+    """One design run to do: the campaign directory, the run's index and seed."""
+
+    out: Path
+    run: int
+    seed: int
+
+    @property
+    def run_dir(self) -> Path:
+        """``out/runs/run_XXX``."""
+        return self.out / "runs" / f"run_{self.run:03d}"
+
+
+def prepare_campaign(config: DesignConfig, out: str | os.PathLike, *, runs: int, seed: int) -> tuple[Path, list[int], list[int]]:
+    """Create (or check, to resume) the campaign directory ``out``; return it, the run seeds and the runs still to do.
+
+    Raises
+    ------
+    ParameterError
+        If ``runs`` is not a positive int, or ``out`` holds a campaign with another seed or configuration.
+    """
+    if not isinstance(runs, int) or isinstance(runs, bool) or runs < 1:
+        raise ParameterError(f"The 'runs' parameter must be a positive int; got {runs!r}.")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = spawn_seeds(seed, runs)
+    header = {"seed": int(seed), "runs": runs, "seeds": seeds, "config": config.to_dict()}
+    _check_campaign_file(out, header)
+    todo = [i for i in range(runs) if load_result(out / "runs" / f"run_{i:03d}") is None]
+    return out, seeds, todo
+
+
+def execute_runs(
+    configs: DesignConfig | dict[Path, DesignConfig],
+    jobs: list[RunJob],
+    *,
+    workers: int = 2,
+    scheduler: str | None = None,
+    record: bool = True,
+    progress: Callable[[RunJob, dict | None], None] | None = None,
+) -> dict[tuple[Path, int], str]:
+    """Do ``jobs`` (serially with ``workers=0``, else on one Dask client); return the failed ones with their errors.
+
+    ``configs`` is one configuration for every job, or one per campaign directory (a sweep).  A run that
+    raises (or whose worker dies twice) is logged and reported; the others go on.
+    """
+    def cfg_of(job):
+        return (configs[job.out] if isinstance(configs, dict) else configs).to_dict()
+
+    failed: dict = {}
+
+    def done(job, res, exc):
+        if exc is not None:
+            failed[(job.out, job.run)] = f"{type(exc).__name__}: {exc}"
+            log.error("run %d in %s failed: %s", job.run, job.out, failed[(job.out, job.run)])
+        if progress:
+            progress(job, res)
+
+    if not jobs:
+        return failed
+    if workers == 0 and not scheduler:
+        for job in jobs:
+            try:
+                res, exc = _run_one(cfg_of(job), job.seed, str(job.run_dir), job.run, record), None
+            except (KeyboardInterrupt, BNRoboticsError):
+                raise
+            except Exception as e:  # as on Dask: report the run as failed, keep the others
+                res, exc = None, e
+            done(job, res, exc)
+        return failed
+    from dask.distributed import as_completed
+
+    client, cluster = dask_client(scheduler, workers)
+    try:
+        futures = {
+            client.submit(_run_one, cfg_of(job), job.seed, str(job.run_dir), job.run, record,
+                          key=f"bnrobot-run-{j}-{job.run}-{job.seed}", retries=1, pure=False): job
+            for j, job in enumerate(jobs)
+        }
+        for fut in as_completed(futures):
+            job = futures[fut]
+            try:
+                res, exc = fut.result(), None
+            except KeyboardInterrupt:
+                raise
+            except Exception as e:  # a worker died twice or the run raised: report, keep the others
+                res, exc = None, e
+            done(job, res, exc)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return failed
+
+
 def run_campaign(
     config: DesignConfig,
     out: str | os.PathLike,
@@ -119,56 +215,13 @@ def run_campaign(
     progress : callable, optional
         Called as ``progress(run_id, result_or_None)`` when a run finishes (None when it failed).
     """
-    if not isinstance(runs, int) or runs < 1:
-        raise ParameterError(f"The 'runs' parameter must be a positive int; got {runs!r}.")
     if not isinstance(workers, int) or workers < 0:
         raise ParameterError(f"The 'workers' parameter must be a non-negative int; got {workers!r}.")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    seeds = spawn_seeds(seed, runs)
-    header = {"seed": int(seed), "runs": runs, "seeds": seeds, "config": config.to_dict()}
-    _check_campaign_file(out, header)
-    cfg = config.to_dict()
-    todo = [i for i in range(runs) if load_result(out / "runs" / f"run_{i:03d}") is None]
-    failed: dict[int, str] = {}
-    if todo and workers == 0 and not scheduler:
-        for i in todo:
-            try:
-                res = _run_one(cfg, seeds[i], str(out / "runs" / f"run_{i:03d}"), i, record)
-            except (KeyboardInterrupt, BNRoboticsError):
-                raise
-            except Exception as exc:  # as on Dask: report the run as failed, keep the others
-                failed[i] = f"{type(exc).__name__}: {exc}"
-                log.error("run %d failed: %s", i, failed[i])
-                res = None
-            if progress:
-                progress(i, res)
-    elif todo:
-        from dask.distributed import as_completed
-
-        client, cluster = dask_client(scheduler, workers)
-        try:
-            futures = {
-                client.submit(_run_one, cfg, seeds[i], str(out / "runs" / f"run_{i:03d}"), i, record, key=f"bnrobot-run-{seed}-{i}", retries=1, pure=False): i
-                for i in todo
-            }
-            for fut in as_completed(futures):
-                i = futures[fut]
-                try:
-                    res = fut.result()
-                except KeyboardInterrupt:
-                    raise
-                except Exception as exc:  # a worker died twice or the run raised: report, keep the others
-                    failed[i] = f"{type(exc).__name__}: {exc}"
-                    log.error("run %d failed: %s", i, failed[i])
-                    res = None
-                if progress:
-                    progress(i, res)
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
-    return summarise(out, runs, failed)
+    out, seeds, todo = prepare_campaign(config, out, runs=runs, seed=seed)
+    jobs = [RunJob(out, i, seeds[i]) for i in todo]
+    failed = execute_runs(config, jobs, workers=workers, scheduler=scheduler, record=record,
+                          progress=(lambda job, res: progress(job.run, res)) if progress else None)
+    return summarise(out, runs, {run: msg for (_, run), msg in failed.items()})
 
 
 def _run_parts(run_dir: Path, res: dict) -> dict[str, dict[str, np.ndarray]]:
