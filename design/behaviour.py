@@ -133,7 +133,7 @@ def parts_from_sums(sums: np.ndarray, claps: Sequence[Sequence[int]], steps: int
     return photo, anti
 
 
-def trial_parts(net, specs, *, task, coupling=None, world=None) -> dict[str, np.ndarray]:
+def trial_parts(net, specs, *, task, coupling=None, world=None, update=None) -> dict[str, np.ndarray]:
     """Error and both parts of every trial of ``specs`` under ``net`` (compiled kernel).
 
     Parameters
@@ -143,6 +143,8 @@ def trial_parts(net, specs, *, task, coupling=None, world=None) -> dict[str, np.
     task : sim.task.TaskConfig
         Its ``steps`` and ``alpha`` score the trials.
     coupling, world : optional, default the paper's
+    update : sim.update.UpdateScheme, optional
+        The network's update scheme (default synchronous).
 
     Returns
     -------
@@ -159,7 +161,7 @@ def trial_parts(net, specs, *, task, coupling=None, world=None) -> dict[str, np.
         empty = np.zeros(0)
         return {"error": empty, "photo": empty.copy(), "anti": empty.copy()}
     kn = kernel_network(net, coupling)
-    batch = batch_of(fit_specs(specs, kn.n), task.steps, world, task.alpha, kn.n)
+    batch = batch_of(fit_specs(specs, kn.n), task.steps, world, task.alpha, kn.n, update=update)
     ev = evaluate(kn, batch, coupling, world)
     photo, anti = parts_from_sums(ev.sums, [s.claps for s in specs], task.steps, task.alpha)
     return {"error": np.asarray(ev.errors, dtype=np.float64), "photo": photo, "anti": anti}

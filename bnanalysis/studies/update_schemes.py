@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from design.campaign import GOOD_ERROR, PHOTOTAXIS_BAND, SUCCESS_ERROR, run_campaign
+from design.behaviour import classify, trial_parts
+from design.campaign import GOOD_ERROR, SUCCESS_ERROR, run_campaign
 from design.config import DesignConfig, paper_schedule
 from design.objective import trial_errors
 from design.pipeline import design_sets, load_result
@@ -113,16 +114,18 @@ def cross_test(out: str | os.PathLike, schemes: Sequence[UpdateScheme | str], ru
             for ts in tests:
                 kw = dict(task=task, coupling=cfg.coupling, world=cfg.world, update=ts)
                 tr = trial_errors(net, sets.train, **kw)
-                te = trial_errors(net, sets.test, **kw) if sets.test else tr
+                parts = trial_parts(net, sets.test or sets.train, **kw)
+                te = parts["error"]
                 med_test = float(np.median(te))
+                behaviour = classify(float(np.median(parts["photo"])), float(np.nanmedian(parts["anti"])))
                 rows.append({
                     "design": str(d), "run": i, "test": str(ts),
                     "train_median": float(np.median(tr)), "test_median": med_test, "test_mean": float(np.mean(te)),
                     "success": bool(np.median(tr) < SUCCESS_ERROR and med_test < SUCCESS_ERROR),
                     "good": bool(med_test < GOOD_ERROR),
-                    "phototaxis_only": bool(PHOTOTAXIS_BAND[0] <= med_test <= PHOTOTAXIS_BAND[1]),
+                    "phototaxis_only": behaviour == "phototaxis only", "behaviour": behaviour,
                 })
-    return pd.DataFrame(rows, columns=["design", "run", "test", "train_median", "test_median", "test_mean", "success", "good", "phototaxis_only"])
+    return pd.DataFrame(rows, columns=["design", "run", "test", "train_median", "test_median", "test_mean", "success", "good", "phototaxis_only", "behaviour"])
 
 
 def scheme_table(cross: pd.DataFrame, *, baseline: str = "synchronous") -> pd.DataFrame:
