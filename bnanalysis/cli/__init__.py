@@ -72,6 +72,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "studies",
     "bench",
     "demo",
+    "export",
+    "schemes",
 )
 """The command-group modules of :mod:`bnanalysis.cli`, in the order of ``bnrobot --help``."""
 

@@ -43,6 +43,7 @@ def cmd_analyze(args) -> int:
     net, coupling, run = load_subject(args.subject, args.network)
     res = analyze(net, coupling, args.out, run=run, autonomous=args.autonomous, asynchronous=args.async_, method=args.method, seed=args.seed)
     options.say(args, res.landscape.summary(possible_only=not args.all_words))
+    options.say(args, res.update_note)
     if res.clap is not None and len(res.clap):
         c = res.clap
         options.say(args, f"\nclap transitions: {int(c['switched'].sum())} of {len(c)} (attractor, phase-group) outcomes switch attractor; "

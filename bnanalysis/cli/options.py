@@ -37,7 +37,7 @@ from logs.errors import ParameterError
 
 __all__ = [
     "defaults", "command", "add_seed", "add_out", "add_force", "add_quiet", "add_world", "world_config",
-    "coupling_config", "add_design", "design_config", "add_sets", "add_dask", "progress", "Progress", "say", "warn",
+    "coupling_config", "add_update", "update_config", "add_design", "design_config", "add_sets", "add_dask", "progress", "Progress", "say", "warn",
 ]  # fmt: skip
 
 
@@ -160,6 +160,29 @@ def coupling_config(args):
     return Coupling(light_code=args.light_code)
 
 
+# ----------------------------------------------------------------------------- update scheme
+UPDATE_HELP = ("the network's update scheme in the robot loop: synchronous (default, the paper's), random-order, "
+               "random-node, count:M (M random node updates per step) or noisy:P (each update flipped with "
+               "probability P); +flip:P adds update noise to any mode (sim.update)")
+
+
+def add_update(p) -> None:
+    """``--update SCHEME``: the update scheme of :mod:`sim.update` (default: synchronous, or the config's)."""
+    p.add_argument("--update", metavar="SCHEME", help=UPDATE_HELP)
+
+
+def update_config(args):
+    """The :class:`sim.update.UpdateScheme` of ``--update`` (synchronous when not given)."""
+    from sim.update import UpdateScheme
+
+    if getattr(args, "update", None) is None:
+        return UpdateScheme()
+    try:
+        return UpdateScheme.parse(args.update)
+    except ParameterError as exc:
+        raise _cli_error(exc, {"update": "--update", "flip": "--update", "updates": "--update"}) from None
+
+
 # ----------------------------------------------------------------------------- design
 def add_design(p) -> None:
     """The design options (defaults of :class:`design.config.DesignConfig` and its paper schedule)."""
@@ -179,6 +202,7 @@ def add_design(p) -> None:
     g.add_argument("--method", choices=["descent", "restarts", "annealing", "ils"], help=f"search method (default {d['method']}, the paper's)")
     g.add_argument("--move", choices=["flip", "flip+rewire"], help=f"move set (default {d['move']})")
     g.add_argument("--no-shortcuts", action="store_true", help="simulate every candidate in full (same result, slower)")
+    add_update(g)
     add_world(p)
 
 
@@ -208,6 +232,8 @@ def design_config(args):
                 changes[name] = getattr(args, opt)
         if args.no_shortcuts:
             changes["shortcuts"] = False
+        if getattr(args, "update", None) is not None:
+            changes["update"] = update_config(args)
         changes["world"] = world_config(args)
         changes["coupling"] = coupling_config(args)
         return cfg.replace(**changes)

@@ -35,6 +35,7 @@ def register(sub) -> None:
     r.add_argument("--no-perturb", action="store_true", help="no rotation perturbation")
     r.add_argument("--start-state", choices=["zeros", "random"], default=t["start_state"], help=f"initial BN state (default {t['start_state']})")
     options.add_world(r)
+    options.add_update(r)
     options.add_seed(r)
     options.add_out(r, "run.mcap", help="output MCAP file")
     options.add_force(r, "an existing output file")
@@ -85,6 +86,7 @@ def cmd_record(args) -> int:
     world = options.world_config(args)
     coupling = options.coupling_config(args)
     task = task_config(args)
+    update = options.update_config(args)
     if args.trials < 1:
         raise ParameterError(f"The '--trials' option must be at least 1; got {args.trials}.")
     if args.network:
@@ -101,10 +103,11 @@ def cmd_record(args) -> int:
     specs = make_trials(args.trials, task, net.n, args.seed)
     with options.progress(args, len(specs), "recording trials", unit="trials") as bar:
         path, summary = record_run(net, specs, args.out, coupling=coupling, world=world, task=task, seed=args.seed,
-                                   overwrite=args.force, progress=bar.update)
+                                   overwrite=args.force, progress=bar.update, update=update)
     options.say(args, f"{'trial':>5} {'E':>7} {'photo':>7} {'anti':>7}")
     for r in summary:
         options.say(args, f"{r['trial']:>5} {r['error']:7.3f} {r['phototaxis']:7.3f} {r['antiphototaxis']:7.3f}")
     errs = np.array([r["error"] for r in summary])
-    options.say(args, f"median E {np.median(errs):.3f} over {len(summary)} trials x {task.steps} steps -> {path}")
+    options.say(args, f"median E {np.median(errs):.3f} over {len(summary)} trials x {task.steps} steps "
+                      f"({update} update) -> {path}")
     return 0

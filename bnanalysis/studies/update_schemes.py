@@ -165,6 +165,7 @@ def compare_schemes(
     method: str = "annealing",
     seed: int = 0,
     workers: int = 2,
+    scheduler: str | None = None,
     config: DesignConfig | None = None,
     progress: Callable[[str, int, dict | None], None] | None = None,
 ) -> SchemeComparison:
@@ -178,7 +179,8 @@ def compare_schemes(
     base = config or DesignConfig(schedule=paper_schedule(tuple(iterations)), method=method)
     for s in designs:
         cb = (lambda i, r, _s=str(s): progress(_s, i, r)) if progress else None
-        run_campaign(base.replace(update=s), out / scheme_dir(s), runs=runs, seed=seed, workers=workers, record=False, progress=cb)
+        run_campaign(base.replace(update=s), out / scheme_dir(s), runs=runs, seed=seed, workers=workers, scheduler=scheduler,
+                     record=False, progress=cb)
     cross = cross_test(out, designs, runs)
     table = scheme_table(cross, baseline=str(designs[0]))
     with atomic_write(out / "cross.csv", "w") as f:

@@ -1,0 +1,49 @@
+"""``bnrobot export``: a designed network with its coupling as a self-contained robot controller."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from bnanalysis.cli import options
+
+__all__ = ["register", "cmd_export"]
+
+TARGETS = ("c", "webots", "argos")
+
+
+def register(sub) -> None:
+    """Add ``export`` to the subcommands."""
+    p = options.command(
+        sub, "export", help="write a network as a C, Webots or ARGoS controller (no dependency on bnrobotics)",
+        description="Export a network file or a design run directory as a self-contained controller: the truth tables, "
+        "the synchronous update, the sensor encoding (light sector -> the 4-bit code, sound), the wheel commands and the "
+        "start state. Targets: c (C99 core + a filter program main.c), webots (the e-puck model's controller), "
+        "argos (a Lua controller). See docs/export.md.",
+    )
+    p.add_argument("network", type=Path, metavar="NETWORK", help="network file (.json, .bnet) or design run directory")
+    p.add_argument("--target", choices=TARGETS, required=True, help="c, webots or argos")
+    from sim.coupling import LIGHT_CODES
+
+    p.add_argument("--light-code", choices=sorted(LIGHT_CODES),
+                   help="light sector code (default: the run's; 'gray' for a network file)")
+    options.add_out(p, None, directory=True, help="output directory (required)")
+    options.add_force(p, "existing files in --out")
+    p.set_defaults(func=cmd_export)
+
+
+def cmd_export(args) -> int:
+    from bnanalysis.export import export, load_for_export
+    from logs.errors import ParameterError
+
+    if args.out is None:
+        raise ParameterError("The '--out' option (output directory) is required.")
+    model = load_for_export(args.network, light_code=args.light_code)
+    out = Path(args.out)
+    if out.exists() and any(out.iterdir()) and not args.force:
+        raise ParameterError(f"The '--out' directory '{out}' is not empty; use --force to write into it.")
+    files = export(model, args.target, out)
+    c = model.coupling
+    options.say(args, f"{args.target} controller of a {model.n}-node network: sound -> node {c.sound}, light ({c.light_code}) -> "
+                      f"nodes {list(c.light)}, wheels <- nodes {c.left}, {c.right}; update: {model.update_text}")
+    options.say(args, f"files in {out}: " + " ".join(str(p.relative_to(out)) for p in files))
+    return 0
