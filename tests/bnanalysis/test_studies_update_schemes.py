@@ -1,0 +1,45 @@
+"""bnanalysis.studies.update_schemes: the success table of a hand-made cross test (exact intervals, Fisher)."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+from scipy.stats import binomtest, fisher_exact
+
+from bnanalysis.studies.update_schemes import clopper_pearson, scheme_dir, scheme_table
+from logs.errors import ParameterError
+from bnanalysis.studies.update_schemes import cross_test
+
+
+def cross(rows):
+    return pd.DataFrame([{"design": d, "run": r, "test": t, "train_median": 0.1, "test_median": 0.1 if s else 0.5,
+                          "test_mean": 0.2, "success": s, "good": s, "phototaxis_only": not s, "behaviour": ""}
+                         for d, r, t, s in rows])
+
+
+def test_scheme_table_counts_intervals_and_fisher():
+    # 4 synchronous designs: runs 0, 1 succeed as designed; only run 0 stays successful under random order.
+    # 4 random-order designs: runs 0, 1, 2 succeed as designed and under the synchronous update too.
+    rows = [("synchronous", r, "synchronous", r < 2) for r in range(4)]
+    rows += [("synchronous", r, "random-order", r == 0) for r in range(4)]
+    rows += [("random-order", r, "random-order", r < 3) for r in range(4)]
+    rows += [("random-order", r, "synchronous", r < 3) for r in range(4)]
+    t = scheme_table(cross(rows)).set_index(["design", "test"])
+    s = t.loc[("synchronous", "synchronous")]
+    assert (s["runs"], s["successful"], s["successful_as_designed"], s["kept"]) == (4, 2, 2, 2)
+    assert (s["ci_low"], s["ci_high"]) == pytest.approx(tuple(binomtest(2, 4).proportion_ci(method="exact")))
+    assert pd.isna(s["fisher_p"])
+    a = t.loc[("synchronous", "random-order")]
+    assert (a["successful"], a["kept"]) == (1, 1)
+    r = t.loc[("random-order", "random-order")]
+    assert r["successful"] == 3 and r["fisher_p"] == pytest.approx(fisher_exact([[3, 1], [1, 3]]).pvalue)
+    rs = t.loc[("random-order", "synchronous")]
+    assert rs["fisher_p"] == pytest.approx(fisher_exact([[3, 1], [2, 2]]).pvalue) and rs["kept"] == 3
+
+
+def test_clopper_pearson_and_names():
+    assert clopper_pearson(0, 8)[0] == 0.0 and clopper_pearson(8, 8)[1] == 1.0
+    assert clopper_pearson(3, 8) == pytest.approx((0.0852, 0.7551), abs=1e-4)
+    assert scheme_dir("noisy:0.01") == "synchronous_flip_0.01" and scheme_dir("count:5") == "count_5"
+    with pytest.raises(ParameterError, match="must not repeat a scheme"):
+        cross_test("/nonexistent", ["sync", "synchronous"], 1)
