@@ -41,9 +41,19 @@ def bench_runners(*, ref_trials: int = 3, trials: int = 30, steps: int = 1000, r
     t_ref = _best(lambda: run_reference(net, specs[:ref_trials], task=task), 1)
     t_ker = _best(lambda: evaluate(kn, batch, c, w), repeat)
     t_rec = _best(lambda: simulate(net, specs, task=task), repeat)
+    from sim.update import UpdateScheme
+
+    scheme_rates = {}
+    for label, scheme in (("random_order", UpdateScheme(mode="random_order")), ("noisy", UpdateScheme(flip=0.01))):
+        sb = batch_of(specs, steps, w, update=scheme)  # the per-trial kernel of sim.update_kernel
+        evaluate(kn, sb, c, w)
+        scheme_rates[label] = trials * steps / _best(lambda: evaluate(kn, sb, c, w), repeat)
     ref_rate = ref_trials * steps / t_ref
     ker_rate = trials * steps / t_ker
     return {
+        "scheme_random_order_steps_per_s": scheme_rates["random_order"],
+        "scheme_noisy_steps_per_s": scheme_rates["noisy"],
+        "scheme_random_order_over_kernel": scheme_rates["random_order"] / ker_rate,
         "reference_steps_per_s": ref_rate,
         "kernel_steps_per_s": ker_rate,
         "kernel_recording_steps_per_s": trials * steps / t_rec,
@@ -82,6 +92,8 @@ def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo
     echo(f"  kernel (evaluate)  {r['kernel_steps_per_s'] / 1e6:10.2f} M robot-steps/s   (target >= 20 M)")
     echo(f"  kernel (recording) {r['kernel_recording_steps_per_s'] / 1e6:10.2f} M robot-steps/s")
     echo(f"  kernel / reference {r['kernel_over_reference']:10.0f} x             (target >= 40 x)")
+    echo(f"  random-order update (per-trial kernel) {r['scheme_random_order_steps_per_s'] / 1e6:.2f} M robot-steps/s, "
+         f"noisy {r['scheme_noisy_steps_per_s'] / 1e6:.2f} M ({r['scheme_random_order_over_kernel']:.2f} x the bit-sliced kernel)")
     with tempfile.TemporaryDirectory() as tmp:
         m = measure_mcap(n_steps=100_000 if quick else 1_000_000, tmpdir=tmp, repeats=1 if quick else 3)
     results["mcap"] = m

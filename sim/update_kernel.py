@@ -36,6 +36,8 @@ __all__ = ["simulate_batch", "evaluate_batch"]
 @numba.njit(cache=True, nogil=True, inline="always")
 def _row(state, regs, k, i):  # pragma: no cover - compiled
     """Truth-table row of node i in ``state`` (first regulator = most significant bit)."""
+    if k == 3:  # the paper's K, unrolled
+        return (state[regs[i, 0]] << 2) | (state[regs[i, 1]] << 1) | state[regs[i, 2]]
     r = 0
     for jj in range(k):
         r = (r << 1) | state[regs[i, jj]]
