@@ -65,6 +65,19 @@ class SchemeComparison:
     table: pd.DataFrame
     out: Path
 
+    def matrix(self) -> str:
+        """Successes as a Markdown matrix: rows the design scheme, columns the test scheme, cells ``k/n``."""
+        t = self.table
+        tests = list(dict.fromkeys(t["test"]))
+        lines = ["| designed under \\ tested under | " + " | ".join(tests) + " |", "|" + "---|" * (len(tests) + 1)]
+        for d in dict.fromkeys(t["design"]):
+            cells = []
+            for ts in tests:
+                r = t[(t["design"] == d) & (t["test"] == ts)]
+                cells.append("–" if r.empty else f"{int(r['successful'].iloc[0])}/{int(r['runs'].iloc[0])}" + (" *" if d == ts else ""))
+            lines.append(f"| {d} | " + " | ".join(cells) + " |")
+        return "\n".join(lines)
+
     def markdown(self) -> str:
         """The summary table as Markdown."""
         t = self.table
@@ -188,7 +201,7 @@ def compare_schemes(
     with atomic_write(out / "schemes.csv", "w") as f:
         table.to_csv(f, index=False)
     cmp = SchemeComparison(cross, table, out)
-    atomic_write_text(out / "schemes.md", cmp.markdown() + "\n")
+    atomic_write_text(out / "schemes.md", cmp.markdown() + "\n\n" + cmp.matrix() + "\n")
     atomic_write_text(out / "study.json", json.dumps({"schemes": [str(s) for s in designs], "runs": runs, "seed": seed,
                                                       "config": base.to_dict()}, indent=1))
     return cmp

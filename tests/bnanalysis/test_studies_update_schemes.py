@@ -33,6 +33,10 @@ def test_scheme_table_counts_intervals_and_fisher():
     assert (a["successful"], a["kept"]) == (1, 1)
     r = t.loc[("random-order", "random-order")]
     assert r["successful"] == 3 and r["fisher_p"] == pytest.approx(fisher_exact([[3, 1], [1, 3]]).pvalue)
+    from bnanalysis.studies.update_schemes import SchemeComparison
+
+    m = SchemeComparison(cross(rows), scheme_table(cross(rows)), None).matrix().splitlines()
+    assert m[2] == "| synchronous | 2/4 * | 1/4 |" and m[3] == "| random-order | 3/4 | 3/4 * |"
     rs = t.loc[("random-order", "synchronous")]
     assert rs["fisher_p"] == pytest.approx(fisher_exact([[3, 1], [2, 2]]).pvalue) and rs["kept"] == 3
 
