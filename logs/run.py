@@ -20,10 +20,9 @@ from collections.abc import Mapping, Sequence
 from functools import cached_property
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from logs.errors import ParameterError, RecordingError
 from logs.foxglove_encoding import (
@@ -34,6 +33,9 @@ from logs.foxglove_encoding import (
 )
 from logs.jsonable import json_dumps
 from logs.logfile import LogFile, LogWriter, package_version, read_log
+
+if TYPE_CHECKING:  # pandas is imported where a table is built: writing a run does not need it
+    import pandas as pd
 
 __all__ = [
     "STEP_FIELDS",
@@ -569,6 +571,8 @@ class Run:
         states = self.states()
         for j in range(self.n_nodes):
             cols[f"x{j + 1}"] = states[:, j]
+        import pandas as pd
+
         return pd.DataFrame(cols, copy=True)
 
     def trial_steps(self, trial: int) -> pd.DataFrame:
@@ -578,6 +582,8 @@ class Run:
 
 
 def _trials_frame(rows: list[Any]) -> pd.DataFrame:
+    import pandas as pd
+
     rows = [r for r in rows if isinstance(r, dict)]
     extra: list[str] = []
     for r in rows:

@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
+from logs.errors import ParameterError
 from logs.logfile import package_version
 from logs.run import RunWriter, read_run, step_rows
 from sim.coupling import Coupling
-from sim.kernel import simulate
 from sim.network import BooleanNetwork
 from sim.network_io import network_from_dict, network_to_dict
 from sim.task import TaskConfig
@@ -40,6 +40,23 @@ def trial_summary(trace: Trace, specs: Sequence[TrialSpec]) -> list[dict[str, An
     return out
 
 
+REFERENCE_STEPS = 20_000
+"""Up to this many robot-steps (trials x steps), :func:`record_run` runs the readable reference runner
+(:func:`sim.reference.run_reference`), which agrees with the compiled kernel bit for bit: a short
+recording then costs less than loading the compiled kernel (numba's start-up takes seconds, and
+minutes on a cold cache)."""
+
+
+def _simulate(net, specs, *, coupling, world, task, reference: bool) -> Trace:
+    if reference:
+        from sim.reference import run_reference
+
+        return run_reference(net, specs, coupling=coupling, world=world, task=task)
+    from sim.kernel import simulate
+
+    return simulate(net, specs, coupling=coupling, world=world, task=task)
+
+
 def record_run(
     net: BooleanNetwork,
     specs: Sequence[TrialSpec],
@@ -53,8 +70,12 @@ def record_run(
     overwrite: bool = False,
     progress: Callable[[int], None] | None = None,
     trials_per_block: int = 16,
+    runner: str = "auto",
 ) -> tuple[Path, list[dict[str, Any]]]:
     """Simulate ``specs`` with the kernel and record every step to ``path``.
+
+    ``runner`` is ``'kernel'`` (the compiled kernel), ``'reference'`` (the readable runner, identical
+    results) or ``'auto'``: the reference up to :data:`REFERENCE_STEPS` robot-steps, else the kernel.
 
     Returns
     -------
@@ -66,6 +87,9 @@ def record_run(
     world = world or WorldConfig()
     task = task or TaskConfig()
     coupling.check(net.n)
+    if runner not in ("auto", "kernel", "reference"):
+        raise ParameterError(f"The 'runner' parameter must be 'auto', 'kernel' or 'reference'; got {runner!r}.")
+    reference = runner == "reference" or (runner == "auto" and len(specs) * task.steps <= REFERENCE_STEPS)
     meta = {
         "kind": "bnrobotics.run",
         "package_version": package_version(),
@@ -85,7 +109,7 @@ def record_run(
     ) as w:
         for b0 in range(0, len(specs), trials_per_block):
             chunk = list(specs[b0 : b0 + trials_per_block])
-            tr = simulate(net, chunk, coupling=coupling, world=world, task=task)
+            tr = _simulate(net, chunk, coupling=coupling, world=world, task=task, reference=reference)
             ids = np.arange(b0, b0 + len(chunk))
             w.write_steps(step_rows(tr.states, tr.pose, tr.sector, tr.sound, tr.left, tr.right, tr.score, trials=ids))
             for j, (spec, row) in enumerate(zip(chunk, trial_summary(tr, chunk))):
@@ -129,4 +153,6 @@ def rerun_recording(path: str | os.PathLike) -> tuple[BooleanNetwork, Trace]:
     run = read_run(path)
     net = network_from_dict(run.network)
     world, task, coupling, specs = config_from_meta(run.meta)
+    from sim.kernel import simulate
+
     return net, simulate(net, specs, coupling=coupling, world=world, task=task)

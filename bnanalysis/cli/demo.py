@@ -1,55 +1,152 @@
-"""``bnrobot demo``: the main job in one command: design a BN robot, analyse it and show it."""
+"""``bnrobot demo``: the main job in one command: design a BN robot, test it, analyse it and show it.
+
+The demo runs a few independent designs with the toolkit's best search (simulated annealing, which
+succeeds on 18 of 30 runs at the paper's budget where the paper's descent succeeds on 3; see
+docs/studies.md) in parallel on Dask workers, keeps the network with the lowest training error,
+reports its error on the held-out test trials and what it does, maps its training run onto its
+attractor landscape and writes rerun views of both.
+"""
 
 from __future__ import annotations
 
+import os
+import shutil
 from pathlib import Path
 
 from bnanalysis.cli import options
-from bnanalysis.cli.design import DesignProgress
+from logs.errors import ParameterError
 
-__all__ = ["register", "cmd_demo"]
+__all__ = ["register", "cmd_demo", "DEMO_FILES"]
+
+DEMO_FILES = ("network.json", "network.bnet", "design.mcap", "train.mcap", "test.mcap", "result.json")
+"""The best run's files, copied to the top of the demo's output directory."""
+_OUTPUTS = (*DEMO_FILES, "train.rrd", "design.rrd", "analysis", "campaign")
 
 
 def register(sub) -> None:
     """Add ``demo`` to the subcommands."""
-    m = options.command(sub, "demo", help="the main job: design a BN robot briefly and record it",
-                        description="Runs a short design (a few thousand iterations), records the result and says where its files are.")
-    m.add_argument("--iterations", type=int, default=4000, help="total iterations (default 4000)")
-    options.add_seed(m, 1)
+    from design.config import DesignConfig
+
+    d = options.defaults(DesignConfig)
+    paper = sum(ph.iterations for ph in d["schedule"])
+    m = options.command(
+        sub, "demo", help="the main job: design a BN robot (a few annealing runs in parallel), test, analyse and view it",
+        description="Runs a few independent designs with simulated annealing (the toolkit's best search) on Dask workers, "
+        "keeps the network with the lowest training error, tests it on held-out trials, analyses its attractor landscape "
+        "and writes rerun views. About 2-3 minutes on 2 cores.",
+    )
+    m.add_argument("--iterations", type=int, default=paper, help=f"iterations per run, both phases (default {paper}, the paper's)")
+    m.add_argument("--runs", type=int, default=4, help="independent design runs; the best by training error is kept (default 4)")
+    m.add_argument("--method", choices=["descent", "restarts", "annealing", "ils"], default="annealing",
+                   help="search method (default annealing: 18/30 successful runs at the paper's budget, the descent 3/30)")
+    options.add_dask(m)
+    options.add_seed(m, 1, "campaign seed of the runs")
     options.add_out(m, "demo-out", directory=True)
+    options.add_force(m, "the files of an earlier demo in --out")
     m.set_defaults(func=cmd_demo)
 
 
-def cmd_demo(args) -> int:
-    from design.config import DesignConfig, paper_schedule
-    from design.pipeline import design_run
+def _prepare_out(out: Path, force: bool) -> None:
+    """The one --force rule: an existing demo output is replaced only with --force (only the demo's own files)."""
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"The '--out' path '{out}' is a file; the demo needs a directory.")
+    present = [name for name in _OUTPUTS if (out / name).exists()]
+    if present and not force:
+        raise ParameterError(f"The '--out' directory '{out}' already holds a demo ({', '.join(present[:3])}"
+                             f"{', ...' if len(present) > 3 else ''}); use --force to replace it, or another --out.")
+    for name in present:
+        p = out / name
+        shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
+    out.mkdir(parents=True, exist_ok=True)
 
+
+def _copy(src: Path, dst: Path) -> None:
+    """Copy under a temporary name, then rename: never a half-copied file under the final name."""
+    tmp = dst.with_name(f".{dst.name}.partial")
+    try:
+        shutil.copyfile(src, tmp)
+        os.replace(tmp, dst)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _behaviour(test_median: float) -> str:
+    from design.campaign import PHOTOTAXIS_BAND, SUCCESS_ERROR
+
+    if test_median < SUCCESS_ERROR:
+        return "it does the task: goes to the light, and away from it after the clap"
+    if PHOTOTAXIS_BAND[0] <= test_median <= PHOTOTAXIS_BAND[1]:
+        return "it does phototaxis only: goes to the light but ignores the clap"
+    return "it does neither behaviour reliably"
+
+
+def cmd_demo(args) -> int:
+    import numpy as np
+
+    from design.campaign import SUCCESS_ERROR, run_campaign
+    from design.config import DesignConfig, paper_schedule
+    from design.pipeline import load_result
+
+    if args.iterations < 2:
+        raise ParameterError(f"The '--iterations' option must be at least 2 (one per phase); got {args.iterations}.")
+    if args.runs < 1:
+        raise ParameterError(f"The '--runs' option must be at least 1; got {args.runs}.")
     out = Path(args.out)
-    cfg = DesignConfig(schedule=paper_schedule((args.iterations // 4, args.iterations - args.iterations // 4)), n_test=30)
-    options.say(args, f"bnrobot demo: designing a 20-node BN robot ({cfg.total_iterations} iterations of the paper's descent) ...")
-    cb = DesignProgress(args, cfg.total_iterations)
-    res = design_run(cfg, args.seed, out, callbacks=[cb], overwrite=True)
+    _prepare_out(out, args.force)
+    first = max(1, args.iterations // 5)  # the paper's 5,000 + 20,000
+    cfg = DesignConfig(schedule=paper_schedule((first, args.iterations - first)), method=args.method)
+    where = f"{args.workers} Dask workers" if args.workers else "this process"
+    options.say(args, f"bnrobot demo: {args.runs} designs of a 20-node BN robot by {args.method} ({cfg.total_iterations} "
+                f"iterations each: {first} on phototaxis, {args.iterations - first} on the full task) on {where} ...")
+    bar = options.progress(args, args.runs, "designs", unit="runs")
+
+    def progress(i, res):
+        bar.update(1)
+        if res is not None:
+            bar.set_postfix_str(f"run {i}: train {res['train_median']:.3f}")
+
+    try:
+        camp = run_campaign(cfg, out / "campaign", runs=args.runs, seed=args.seed, workers=args.workers,
+                            scheduler=args.scheduler, dashboard=args.dashboard, progress=progress)
+    finally:
+        bar.close()
+    runs = camp.runs
+    if not len(runs):
+        raise ParameterError(f"No design run finished ({len(camp.failed)} failed: {camp.failed}); see {out / 'campaign'}.")
+    options.say(args, f"  {'run':>3} {'train E':>8} {'test median':>11}  success")
+    for _, r in runs.iterrows():
+        options.say(args, f"  {int(r['run']):>3} {r['train_mean']:8.3f} {r['test_median']:11.3f}  {'yes' if r['success'] else 'no'}")
+    best = runs.loc[runs["train_mean"].idxmin()]
+    best_dir = out / "campaign" / "runs" / f"run_{int(best['run']):03d}"
+    for name in DEMO_FILES:
+        _copy(best_dir / name, out / name)
+    res = load_result(out)
+    test = np.asarray(res["test_errors"])
+    options.say(args, f"kept run {int(best['run'])} (lowest training error {res['train_error']:.3f}): median test error "
+                f"{np.median(test):.3f} on {test.size} held-out trials, {int((test < SUCCESS_ERROR).sum())} of them below "
+                f"{SUCCESS_ERROR}; {_behaviour(float(np.median(test)))}")
     for i, (phase, e0, e1) in enumerate(zip(cfg.schedule, res["phase_start_errors"], res["phase_end_errors"])):
         what = "phototaxis, no clap" if phase.task.n_claps == 0 else "towards the light, away after the clap"
         options.say(args, f"  phase {i + 1} ({phase.iterations} iterations, T={phase.task.steps}, {what}): training error {e0:.3f} -> {e1:.3f}")
-    options.say(args, f"final network: median training error {res['train_median']:.3f}, median test error {res['test_median']:.3f} "
-          f"({res['seconds']:.1f} s; a paper-length design is 'bnrobot design', the 30-run campaign 'bnrobot campaign')")
+
     from bnanalysis.run_analysis import analyze, load_subject
     from bnanalysis.views import convert
 
     net, coupling, run = load_subject(out / "train.mcap")
     an = analyze(net, coupling, out / "analysis", run=run)
     st = an.reconstruction.steps
-    options.say(args, f"landscape: {len(an.landscape.table())} attractors (all 32 input words and the autonomous network); the training run spends "
-          f"{100 * st['on_attractor'].mean():.0f}% of its steps on an attractor ({len(an.reconstruction.changes)} attractor changes)")
+    options.say(args, f"landscape: {len(an.landscape.table())} attractors (all 32 input words and the autonomous network); the training "
+                f"run spends {100 * st['on_attractor'].mean():.0f}% of its steps on an attractor ({len(an.reconstruction.changes)} attractor changes)")
     convert(out / "train.mcap", out / "train.rrd", analysis_dir=out / "analysis")
     convert(out / "design.mcap", out / "design.rrd")
     options.say(args, f"files in {out.resolve()}:")
-    for name, what in (("network.json", "the designed network (lossless)"), ("network.bnet", "the same for BoolNet/PyBoolNet/mpbn"),
-                       ("design.mcap", "the search, one row per iteration"), ("train.mcap", "the network's training trials, every step"),
-                       ("test.mcap", "its test trials"), ("train.rrd", "the training trials in rerun: rerun train.rrd"),
-                       ("design.rrd", "the search in rerun"), ("result.json", "errors, seeds, timing"),
-                       ("analysis/", "attractors.csv, transitions.graphml, measures, reconstruction.parquet")):
+    for name, what in (("network.json", "the kept network (lossless)"), ("network.bnet", "the same for BoolNet/PyBoolNet/mpbn"),
+                       ("train.rrd", "its training trials with the attractor landscape: rerun train.rrd"),
+                       ("design.rrd", "its search in rerun"), ("train.mcap", "its training trials, every step (Foxglove)"),
+                       ("test.mcap", "its test trials"), ("design.mcap", "its search, one row per iteration"),
+                       ("result.json", "errors, seeds, timing"),
+                       ("analysis/", "attractors.csv, transitions.graphml, measures, reconstruction.parquet"),
+                       ("campaign/", "every run, runs.csv, figure4_training.png, figure4_testing.png")):
         options.say(args, f"  {name:<13} {what}")
-    options.say(args, "open the .mcap files in Foxglove Studio, or read them with logs.read_run(path)")
+    options.say(args, "a paper-length campaign is 'bnrobot campaign'; open the .mcap files in Foxglove or read them with logs.read_run(path)")
     return 0
