@@ -29,7 +29,7 @@ from sim.coupling import Coupling
 from sim.network import BooleanNetwork
 from sim.network_io import load_network, network_from_dict
 
-__all__ = ["Analysis", "analyze", "load_subject", "recording_arrays"]
+__all__ = ["Analysis", "analyze", "complete_trials", "is_mcap", "load_subject", "recording_arrays", "MCAP_MAGIC"]
 
 
 @dataclass
@@ -44,6 +44,10 @@ class Analysis:
     measures: pd.DataFrame | None = None
     reconstruction: Reconstruction | None = None
     files: list[Path] = field(default_factory=list)
+    autonomous: bool = False
+    """Whether the network was analysed with no input clamped."""
+    roleless: bool = False
+    """Whether the network declares no sensor/motor roles and came with no coupling (so it was analysed autonomously)."""
 
 
 def _csv(df: pd.DataFrame, path: Path, files: list[Path]) -> None:
@@ -52,24 +56,51 @@ def _csv(df: pd.DataFrame, path: Path, files: list[Path]) -> None:
     files.append(path)
 
 
+def complete_trials(run) -> tuple[np.ndarray, int, int]:
+    """(ids of the trials recorded in full, steps per trial T, trials the recording was meant to hold).
+
+    An interrupted or truncated recording holds fewer trials than its ``/meta`` announces, and its last
+    trial may be cut; only the complete ones are analysed.
+    """
+    trial = run.table["trial"]
+    ids, counts = np.unique(trial, return_counts=True)
+    T = int(run.meta.get("steps") or (counts.max() if counts.size else 0))
+    announced = int(run.meta.get("n_trials") or len(ids))
+    return ids[counts == T], T, announced
+
+
 def recording_arrays(run, coupling: Coupling) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(states (n, T, N), words (n, T, m), initial states (n, N)) of a recording read by ``logs.read_run``."""
-    steps = run.steps
-    n = int(steps["trial"].nunique())
-    T = len(steps) // max(n, 1)
-    if n * T != len(steps):
-        raise RecordingError(f"The recording '{run.path}' has trials of unequal length; cannot analyse it.")
-    states = run.states().reshape(n, T, run.n_nodes)
+    """(states (n, T, N), words (n, T, m), initial states (n, N)) of the complete trials of a recording read by ``logs.read_run``."""
+    ids, T, _ = complete_trials(run)
+    if ids.size == 0:
+        raise RecordingError(f"The recording '{run.path}' holds no complete trial; nothing to analyse.")
+    states = run.states()
+    if ids.size * T != len(states):
+        states = states[np.isin(run.table["trial"], ids)]
+    states = states.reshape(ids.size, T, run.n_nodes)
     words = states[:, :, list(coupling.input_nodes)]
     specs = run.meta.get("specs")
-    init = np.array([s["state0"] for s in specs], dtype=np.uint8) if specs else None
+    init = np.array([specs[int(i)]["state0"] for i in ids], dtype=np.uint8) if specs else None
     return states, words, init
+
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+"""The first bytes of every MCAP file: a recording is recognised by its content, whatever its name."""
+
+
+def is_mcap(path: str | os.PathLike) -> bool:
+    """Whether the file at ``path`` starts like an MCAP file (False for a directory or a missing file)."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(len(MCAP_MAGIC)) == MCAP_MAGIC
+    except (IsADirectoryError, FileNotFoundError, NotADirectoryError):
+        return False
 
 
 def load_subject(path: str | os.PathLike, network: str | os.PathLike | None = None):
     """(network, coupling, run or None) from a network file or a recording (+ an optional network to check)."""
     p = Path(path)
-    if p.suffix.lower() == ".mcap":
+    if is_mcap(p) or (p.suffix.lower() == ".mcap" and not p.exists()):
         from logs.run import read_run
 
         run = read_run(p)
@@ -89,15 +120,26 @@ def analyze(
     out: str | os.PathLike,
     *,
     run=None,
-    autonomous: bool = False,
+    autonomous: bool | None = None,
     asynchronous: bool = False,
     method: str = "auto",
     seed: int = 0,
 ) -> Analysis:
-    """Compute the landscape, transitions, measures (and reconstruction of ``run``) and write them to ``out``."""
+    """Compute the landscape, transitions, measures (and reconstruction of ``run``) and write them to ``out``.
+
+    ``autonomous=None`` (the default) clamps the sensor nodes when there is a coupling (from a recording)
+    or the network declares roles, and analyses a network with neither (a BoolNet model, say) autonomously;
+    ``True`` never clamps; ``False`` clamps, which needs roles or a coupling.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files: list[Path] = []
+    roleless = coupling is None and not net.inputs and not net.outputs
+    if autonomous is None:
+        autonomous = roleless
+    elif not autonomous and roleless:
+        raise ParameterError("Clamping the sensor nodes needs roles: the network declares no inputs/outputs and came "
+                             "with no coupling; give it roles (BooleanNetwork.with_roles) or analyse it autonomously.")
     if autonomous:
         land = synchronous_landscape(net, None, inputs=(), outputs=coupling.output_nodes if coupling else net.outputs, words=None, method=method, rng=seed)
     else:
@@ -109,7 +151,7 @@ def analyze(
     write_landscape_json(land, out / "landscape.json")
     write_attractors_csv(land, out / "attractors.csv")
     files += [out / "landscape.json", out / "attractors.csv"]
-    res = Analysis(net, coupling, land, files=files)
+    res = Analysis(net, coupling, land, files=files, autonomous=autonomous, roleless=roleless)
     if not autonomous:
         res.graph = transition_graph(land)
         write_transition_graphml(res.graph, out / "transitions.graphml")

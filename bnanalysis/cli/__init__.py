@@ -23,8 +23,9 @@ How to add a command
    subparsers ``sub`` with :func:`bnanalysis.cli.options.command` (which adds ``-q/--quiet``), adds the
    shared option groups it needs from :mod:`bnanalysis.cli.options` (``add_seed``, ``add_out``,
    ``add_force``, ``add_world``, ``add_design``, ``add_sets``, ``add_dask``, ...) and its own options, and
-   ends with ``p.set_defaults(func=cmd_<name>)``.  ``cmd_<name>(args) -> int`` does the work and
-   returns the exit status.
+   ends with ``p.set_defaults(func=cmd_<name>)`` (``set_defaults(func=..., compiles=True)`` when the
+   command may compile numba kernels: a cold cache is then reported once, with the time it took).
+   ``cmd_<name>(args) -> int`` does the work and returns the exit status.
 2. Add the module to :data:`COMMAND_MODULES` below (imported explicitly: a module that fails to
    import is a failing ``bnrobot``, never a silently missing command).
 3. Keep the module light: import only the standard library, :mod:`logs.errors` and
@@ -108,10 +109,10 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _os_error_line(exc: OSError) -> str:
-    """One line naming the path and the reason of a failed file operation."""
+def _os_error_line(exc: OSError, out=None) -> str:
+    """One line naming the path and the reason of a failed file operation (``out`` when the error names none)."""
     reason = exc.strerror or str(exc) or type(exc).__name__
-    path = exc.filename
+    path = exc.filename if exc.filename is not None else (str(out) if out is not None else None)
     if path is not None and exc.filename2 is not None:
         return f"'{path}' -> '{exc.filename2}': {reason}"
     if path is not None:
@@ -125,12 +126,17 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     try:
+        if getattr(args, "compiles", False):  # the command compiles numba kernels: a cold cache is said once
+            from bnanalysis.cli.options import compile_note
+
+            with compile_note(args):
+                return int(args.func(args) or 0)
         return int(args.func(args) or 0)
     except BNRoboticsError as exc:
         print(f"bnrobot {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
-        print(f"bnrobot {args.command}: error: {_os_error_line(exc)}", file=sys.stderr)
+        print(f"bnrobot {args.command}: error: {_os_error_line(exc, getattr(args, 'out', None))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"bnrobot {args.command}: interrupted; finished work is kept", file=sys.stderr)

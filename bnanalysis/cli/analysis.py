@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from bnanalysis.cli import options
+from logs.errors import ParameterError
 
 __all__ = ["register", "cmd_analyze", "cmd_view"]
 
@@ -16,15 +17,20 @@ def register(sub) -> None:
         description="Exhaustive attractors and basins under every input word, the input-driven transition graph, "
         "clap transitions, Derrida curve and other measures; for a recording (.mcap) also every step mapped onto the landscape.",
     )
-    a.add_argument("subject", type=Path, help="a network (.json, .bnet) or a recording (.mcap)")
+    a.add_argument("subject", type=Path, help="a network (.json, .bnet), a recording (.mcap, by content), a design run's or a campaign directory")
     a.add_argument("--network", type=Path, help="with a recording: check that it was made with this network")
-    a.add_argument("--out", type=Path, default=Path("analysis-out"), help="output directory (default analysis-out)")
-    a.add_argument("--autonomous", action="store_true", help="analyse the network with no input clamped")
+    options.add_out(a, "analysis-out", directory=True, help="output directory (a campaign: one folder per run)")
+    options.add_force(a, "the files of an earlier analysis in --out")
+    roles = a.add_mutually_exclusive_group()
+    roles.add_argument("--autonomous", action="store_true", help="analyse the network with no input clamped "
+                       "(the default for a network without sensor/motor roles)")
+    roles.add_argument("--clamp", action="store_true", help="clamp the sensor nodes under every input word (needs roles; "
+                       "the default when the network has them)")
     a.add_argument("--async", dest="async_", action="store_true", help="also the asynchronous attractors (up to 2^16 states)")
     a.add_argument("--method", choices=["auto", "exhaustive", "sample"], default="auto", help="exhaustive up to 25 free nodes, else sampled (default auto)")
     a.add_argument("--all-words", action="store_true", help="print words the sensors cannot produce too")
     a.add_argument("--seed", type=int, default=0, help="seed of sampled estimates (default 0)")
-    a.set_defaults(func=cmd_analyze)
+    a.set_defaults(func=cmd_analyze, compiles=True)
     v = options.command(
         sub, "view", help="convert a recording, a design log or a campaign to a rerun .rrd (and open it)",
         description="Converts a run recording (with its attractor landscape when --analysis is given or computable), "
@@ -32,21 +38,96 @@ def register(sub) -> None:
     )
     v.add_argument("input", type=Path, help="run .mcap, design.mcap, a design output directory or a campaign directory")
     v.add_argument("--analysis", type=Path, help="directory written by 'bnrobot analyze' for this recording")
-    v.add_argument("--out", type=Path, help="output .rrd (default: the input with .rrd)")
+    v.add_argument("--out", type=Path, help="output .rrd (default: the input with .rrd; view.rrd in a directory)")
+    options.add_force(v, "an existing .rrd")
     v.add_argument("--spawn", action="store_true", help="open the rerun viewer (needs a display; says so when there is none)")
-    v.set_defaults(func=cmd_view)
+    v.set_defaults(func=cmd_view, compiles=True)
+
+
+_ANALYSIS_FILES = ("landscape.json", "attractors.csv", "transitions.graphml", "transitions.json", "clap_transitions.csv",
+                   "measures.csv", "derrida.csv", "async_attractors.csv", "reconstruction.parquet", "attractor_changes.csv",
+                   "visited.graphml")
+
+
+def check_out_dir(out: Path, names, force: bool) -> None:
+    """The --force rule for an output directory: files a command writes there are replaced only with --force."""
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"The '--out' path '{out}' is a file; an output directory is needed.")
+    present = [n for n in names if (out / n).exists()]
+    if present and not force:
+        raise ParameterError(f"The '--out' directory '{out}' already holds {', '.join(present[:3])}"
+                             f"{', ...' if len(present) > 3 else ''}; use --force to replace them, or another --out.")
+
+
+def _subjects(subject: Path) -> list[tuple[str, Path]]:
+    """(name, file) of each network or recording to analyse: a file, a design run's directory or a campaign's."""
+    if not subject.exists():
+        raise ParameterError(f"The subject '{subject}' does not exist (expected a network, a recording, a run or a campaign directory).")
+    if subject.is_dir():
+        if (subject / "runs").is_dir():
+            runs = sorted(d for d in (subject / "runs").iterdir() if (d / "network.json").is_file())
+            if not runs:
+                raise ParameterError(f"The campaign directory '{subject}' holds no finished run (runs/run_XXX/network.json).")
+            return [(d.name, d / "network.json") for d in runs]
+        if (subject / "network.json").is_file():
+            return [(subject.name, subject / "network.json")]
+        raise ParameterError(f"The directory '{subject}' is neither a design run's directory (network.json) nor a campaign "
+                             "directory (runs/run_XXX/network.json).")
+    return [(subject.stem, subject)]
+
+
+def _load(args, path: Path):
+    """(network, coupling, run) with a truncated recording's warning said once, in the CLI's words."""
+    import warnings
+
+    from bnanalysis.run_analysis import complete_trials, load_subject
+    from logs.errors import TruncatedRecordingWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", TruncatedRecordingWarning)
+        net, coupling, run = load_subject(path, args.network)
+    for w in caught:
+        if not issubclass(w.category, TruncatedRecordingWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    if run is not None:
+        ids, T, announced = complete_trials(run)
+        if caught or ids.size < announced:
+            options.warn(args, f"the recording '{path}' is truncated (an interrupted or cut file): it holds {ids.size} "
+                         f"complete trial{'s' if ids.size != 1 else ''} of {announced} ({T} steps each); analysing those")
+    return net, coupling, run
 
 
 def cmd_analyze(args) -> int:
-    from bnanalysis.run_analysis import analyze, load_subject
+    from bnanalysis.run_analysis import analyze
 
-    net, coupling, run = load_subject(args.subject, args.network)
-    res = analyze(net, coupling, args.out, run=run, autonomous=args.autonomous, asynchronous=args.async_, method=args.method, seed=args.seed)
+    subjects = _subjects(Path(args.subject))
+    out = Path(args.out)
+    many = len(subjects) > 1
+    for name, _ in subjects:
+        check_out_dir(out / name if many else out, _ANALYSIS_FILES, args.force)
+    autonomous = True if args.autonomous else (False if args.clamp else None)
+    for name, path in subjects:
+        net, coupling, run = _load(args, path)
+        dest = out / name if many else out
+        res = analyze(net, coupling, dest, run=run, autonomous=autonomous, asynchronous=args.async_, method=args.method, seed=args.seed)
+        if many:
+            options.say(args, f"{name}: {len(res.landscape.table())} attractors; files in {dest}")
+            continue
+        _summary(args, res, dest)
+    if many:
+        options.say(args, f"{len(subjects)} networks analysed; files in {out}/<run>/")
+    return 0
+
+
+def _summary(args, res, out: Path) -> None:
+    if res.roleless:
+        options.say(args, "the network declares no sensor/motor roles: analysed autonomously (no input clamped); "
+                    "clamping the sensors needs roles (a network from 'bnrobot design' or a recording has them)")
     options.say(args, res.landscape.summary(possible_only=not args.all_words))
     if res.clap is not None and len(res.clap):
         c = res.clap
         options.say(args, f"\nclap transitions: {int(c['switched'].sum())} of {len(c)} (attractor, phase-group) outcomes switch attractor; "
-              f"behaviours after a clap: {', '.join(sorted(set(c['behaviour_after'].astype(str)))[:6])}")
+                    f"behaviours after a clap: {', '.join(sorted(set(c['behaviour_after'].astype(str)))[:6])}")
     if res.measures is not None:
         cols = [col for col in ("word", "n_attractors", "basin_entropy", "mean_robustness", "average_sensitivity", "derrida_1") if col in res.measures]
         m = res.measures
@@ -56,29 +137,38 @@ def cmd_analyze(args) -> int:
     if res.reconstruction is not None:
         st = res.reconstruction.steps
         options.say(args, f"\nreconstruction: {len(st)} steps, {100 * st['on_attractor'].mean():.0f}% on an attractor, "
-              f"{len(res.reconstruction.changes)} attractor changes")
-    options.say(args, f"\nfiles in {args.out}: " + " ".join(p.name for p in res.files))
-    return 0
+                    f"{len(res.reconstruction.changes)} attractor changes")
+    options.say(args, f"\nfiles in {out}: " + " ".join(p.name for p in res.files))
 
 
 def cmd_view(args) -> int:
     import logging
     import warnings
 
+    from bnanalysis.cli.record import check_out_file
+    from logs.errors import TruncatedRecordingWarning
+
     logging.getLogger("bnanalysis.views").setLevel(logging.ERROR)  # the warning is printed once, below
     from bnanalysis.views import convert
 
+    if not args.input.exists():
+        raise ParameterError(f"The input '{args.input}' does not exist (expected a recording, a design log, a run or a campaign directory).")
     if args.out is not None:
         out = args.out
     elif args.input.is_dir():
         out = args.input / "view.rrd"
     else:
-        out = args.input.with_suffix(".rrd")
+        out = args.input.with_name(args.input.name.removesuffix(".mcap") + ".rrd")
+    check_out_file(Path(out), args.force)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         path = convert(args.input, out, analysis_dir=args.analysis, spawn=args.spawn)
+    truncated = [w for w in caught if issubclass(w.category, TruncatedRecordingWarning)]
+    if truncated:
+        options.warn(args, f"the recording '{args.input}' is truncated (an interrupted or cut file): showing its complete "
+                     f"trials ({truncated[0].message})")
     for w in caught:
-        if "Viewer" in type(w.message).__name__ or args.spawn:
+        if "Viewer" in type(w.message).__name__ or (args.spawn and w not in truncated):
             options.warn(args, str(w.message))
     options.say(args, f"rerun recording written to {path} (open it with: rerun {path})")
     return 0

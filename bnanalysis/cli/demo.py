@@ -43,7 +43,7 @@ def register(sub) -> None:
     options.add_seed(m, 1, "campaign seed of the runs")
     options.add_out(m, "demo-out", directory=True)
     options.add_force(m, "the files of an earlier demo in --out")
-    m.set_defaults(func=cmd_demo)
+    m.set_defaults(func=cmd_demo, compiles=True)
 
 
 def _prepare_out(out: Path, force: bool) -> None:

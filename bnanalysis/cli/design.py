@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from bnanalysis.cli import options
+from logs.errors import ParameterError
 
 __all__ = ["register", "cmd_design", "cmd_campaign", "DesignProgress"]
 
@@ -21,7 +22,7 @@ def register(sub) -> None:
     options.add_seed(d, 1, "seed of the run (initial network and moves)")
     options.add_out(d, "design-out", directory=True)
     options.add_force(d, "a finished run in --out")
-    d.set_defaults(func=cmd_design)
+    d.set_defaults(func=cmd_design, compiles=True)
 
     c = options.command(
         sub, "campaign", help="the paper's 30-run campaign on Dask, with testing and Figure 4",
@@ -80,7 +81,15 @@ def cmd_design(args) -> int:
 def cmd_campaign(args) -> int:
     from design.campaign import run_campaign
 
+    from bnanalysis.cli.resources import campaign_disk_bytes, check_resources
+
     cfg = options.design_config(args)
+    if args.runs < 1:
+        raise ParameterError(f"The '--runs' option must be at least 1; got {args.runs}.")
+    if args.workers < 0:
+        raise ParameterError(f"The '--workers' option must be 0 (no Dask) or more; got {args.workers}.")
+    check_resources(f"A campaign of {args.runs} runs", path=args.out, change="--runs (or --train/--test)",
+                    disk=campaign_disk_bytes(args.runs, cfg.total_iterations, cfg.n_train + cfg.n_test, cfg.test_task.steps, cfg.n_nodes))
     bar = options.progress(args, args.runs, "campaign", unit="runs")
 
     def progress(i, res):

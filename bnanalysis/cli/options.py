@@ -325,3 +325,66 @@ def say(args, *parts, **kwargs) -> None:
 def warn(args, text: str) -> None:
     """Print one warning line on stderr (also with ``--quiet``)."""
     print(f"bnrobot {getattr(args, 'command', '')}: warning: {text}", file=sys.stderr)
+
+
+# ----------------------------------------------------------------------------- numba compilation note
+class _CompileNote:
+    """Says once, on stderr, what numba compiles on a cold cache and how long it took.
+
+    A listener on numba's ``numba:compile`` events, which fire only when a function is compiled (a
+    function loaded from the cache fires none): the first compilation prints one line naming it, the
+    end of the command one line with the count and the time.  Installed by :func:`main` for the
+    commands registered with ``set_defaults(compiles=True)``.
+    """
+
+    def __init__(self, args) -> None:
+        self.args = args
+        self.depth = 0
+        self.t0: float | None = None
+        self.seconds = 0.0
+        self.names: list[str] = []
+
+    def __enter__(self):
+        from numba.core import event
+
+        note = self
+
+        class Listener(event.Listener):
+            def on_start(self, ev):
+                if note.depth == 0:
+                    note.t0 = time.perf_counter()
+                    name = _dispatcher_name(ev.data.get("dispatcher"))
+                    if not note.names:
+                        say(note.args, f"bnrobot {note.args.command}: compiling {name} with numba (first run on this cache, "
+                                       "once for every command) ...", file=sys.stderr, flush=True)
+                    note.names.append(name)
+                note.depth += 1
+
+            def on_end(self, ev):
+                note.depth -= 1
+                if note.depth == 0 and note.t0 is not None:
+                    note.seconds += time.perf_counter() - note.t0
+
+        self._ctx = event.install_listener("numba:compile", Listener())
+        self._ctx.__enter__()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._ctx.__exit__(*exc)
+        if self.names:
+            from numba.core import config
+
+            where = config.CACHE_DIR or "the __pycache__ folders beside the sources"
+            say(self.args, f"bnrobot {self.args.command}: numba compiled {len(self.names)} function"
+                           f"{'s' if len(self.names) != 1 else ''} in {self.seconds:.1f} s, cached in {where}",
+                file=sys.stderr)
+
+
+def _dispatcher_name(disp) -> str:
+    fn = getattr(disp, "py_func", None)
+    return f"{fn.__module__}.{fn.__qualname__}" if fn is not None else "a function"
+
+
+def compile_note(args) -> _CompileNote:
+    """The context of a command that may compile numba kernels (see :class:`_CompileNote`)."""
+    return _CompileNote(args)

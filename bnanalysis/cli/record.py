@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import sys
 from pathlib import Path
 
 from bnanalysis.cli import options
@@ -74,12 +76,27 @@ def task_config(args):
         raise options._cli_error(exc, {"steps": "--steps", "clap_range": "--clap-range", "n_claps": "--claps"}) from None
 
 
+def check_out_file(out: Path, force: bool) -> Path:
+    """The --force rule for an output file; a missing parent directory is created."""
+    if out.is_dir():
+        raise ParameterError(f"The '--out' path '{out}' is a directory; give a file name such as '{out / 'run.mcap'}'.")
+    if out.exists() and not force:
+        raise ParameterError(f"The '--out' file '{out}' exists; use --force to replace it, or another --out.")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _partials(out: Path) -> set[Path]:
+    return set(out.parent.glob(f".{out.name}.partial-*")) if out.parent.is_dir() else set()
+
+
 def cmd_record(args) -> int:
     import numpy as np
 
+    from bnanalysis.cli.resources import check_resources, record_memory_bytes, recording_bytes
     from sim.network import random_network
     from sim.network_io import load_network
-    from sim.recording import record_run
+    from sim.recording import REFERENCE_STEPS, record_run
     from sim.trials import make_trials
 
     world = options.world_config(args)
@@ -94,14 +111,38 @@ def cmd_record(args) -> int:
             raise ParameterError(f"The '--nodes' option must be at least 1; got {args.nodes}.")
         if not 0 <= args.k <= args.nodes:
             raise ParameterError(f"The '--k' option must be in 0..{args.nodes} (--nodes); got {args.k}.")
+    n = net.n if args.network else args.nodes
+    wired = sorted(set(coupling.input_nodes + coupling.output_nodes))
+    if wired[-1] >= n:
+        names = ", ".join(f"x{j + 1}" for j in wired if j >= n)
+        what = f"the network '{args.network}' has {n} nodes" if args.network else f"--nodes is {n}"
+        raise ParameterError(f"The robot's sensors and wheels are wired to x1..x{wired[-1] + 1} but {what} (no {names}): "
+                             f"use --nodes {wired[-1] + 1} or more.")
+    out = check_out_file(Path(args.out), args.force)
+    check_resources(f"Recording {args.trials} trials x {task.steps} steps of {n} nodes",
+                    memory=record_memory_bytes(args.trials, task.steps, n), disk=recording_bytes(args.trials, task.steps, n),
+                    path=out, change="--trials or --steps")
+    if not args.network:
         net = random_network(args.nodes, args.k, rng=args.seed)
         net.metadata["seed"] = args.seed
     net = net.with_roles(inputs=coupling.input_nodes, outputs=coupling.output_nodes) if not net.inputs else net
-    coupling.check(net.n)
     specs = make_trials(args.trials, task, net.n, args.seed)
-    with options.progress(args, len(specs), "recording trials", unit="trials") as bar:
-        path, summary = record_run(net, specs, args.out, coupling=coupling, world=world, task=task, seed=args.seed,
-                                   overwrite=args.force, progress=bar.update)
+    small = len(specs) * task.steps <= REFERENCE_STEPS  # the reference runner: numba is not even imported
+    before = _partials(out)
+    try:
+        with options.progress(args, len(specs), "recording trials", unit="trials") as bar, \
+                (contextlib.nullcontext() if small else options.compile_note(args)):
+            path, summary = record_run(net, specs, out, coupling=coupling, world=world, task=task, seed=args.seed,
+                                       overwrite=args.force, progress=bar.update)
+    except KeyboardInterrupt:
+        kept = sorted(_partials(out) - before)
+        where = f"the trials recorded so far are kept in '{kept[-1]}' (readable: bnrobot analyze/view it)" if kept else "nothing was kept"
+        print(f"bnrobot record: interrupted; {where}; '{out}' is untouched", file=sys.stderr)
+        return 130
+    except BaseException:
+        for p in _partials(out) - before:  # a failed run leaves no temporary file behind
+            p.unlink(missing_ok=True)
+        raise
     options.say(args, f"{'trial':>5} {'E':>7} {'photo':>7} {'anti':>7}")
     for r in summary:
         options.say(args, f"{r['trial']:>5} {r['error']:7.3f} {r['phototaxis']:7.3f} {r['antiphototaxis']:7.3f}")

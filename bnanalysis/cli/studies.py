@@ -31,7 +31,7 @@ def register(sub) -> None:
     g.add_argument("--max-lag", type=int, default=100, help="largest autocorrelation lag (default 100)")
     g.add_argument("--seed", type=int, default=0, help="seed of the walks (default 0)")
     options.add_dask(g)
-    p.set_defaults(func=cmd_landscape)
+    p.set_defaults(func=cmd_landscape, compiles=True)
 
     c = options.command(
         sub, "compare", help="compare designed networks (or a campaign): errors, attractors, influence, distances, FDC",
@@ -47,7 +47,7 @@ def register(sub) -> None:
     c.add_argument("--no-diagnostics", action="store_true", help="campaign: skip the search diagnostics")
     c.add_argument("--thresholds", type=float, nargs="+", default=[0.5, 0.3, 0.2, 0.11], help="run-length error thresholds (default 0.5 0.3 0.2 0.11)")
     c.add_argument("--window", type=int, default=500, help="iterations per window of the move statistics (default 500)")
-    c.set_defaults(func=cmd_compare)
+    c.set_defaults(func=cmd_compare, compiles=True)
 
     m = options.command(
         sub, "methods", help="compare search variants (descent, restarts, annealing, ILS, flip+rewire) on an equal budget",
