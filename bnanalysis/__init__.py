@@ -4,11 +4,13 @@ The modules, one concept each:
 
 * :mod:`bnanalysis.state_space` -- integer encoding of states and words, :class:`StateSpace`;
 * :mod:`bnanalysis.dynamics` -- the compiled synchronous update restricted to the free nodes;
-* :mod:`bnanalysis.attractors` -- exhaustive synchronous attractors and exact basins
-  (:func:`synchronous_landscape`);
-* :mod:`bnanalysis.sampling` -- estimated basins from random initial states, confidence intervals;
-* :mod:`bnanalysis.asynchronous` -- general-asynchronous attractors, strong and weak basins;
+* :mod:`bnanalysis.basins` -- the basin kernels (functional-graph decomposition, sampled cycles,
+  asynchronous terminal components) on plain arrays, below the result objects;
 * :mod:`bnanalysis.landscape` -- the :class:`Landscape` result and its JSON/CSV files;
+* :mod:`bnanalysis.attractors` -- synchronous attractors, exact or estimated basins
+  (:func:`synchronous_landscape`) and the one builder of word landscapes;
+* :mod:`bnanalysis.sampling` -- how basins are estimated, confidence intervals of proportions;
+* :mod:`bnanalysis.asynchronous` -- general-asynchronous attractors, strong and weak basins;
 * :mod:`bnanalysis.behaviour` -- names of wheel behaviours;
 * :mod:`bnanalysis.transitions` -- input-driven attractor transition graph, clap transitions;
 * :mod:`bnanalysis.measures` -- sensitivity, Derrida curve, robustness, basin entropy;
@@ -35,7 +37,7 @@ _EXPORTS = {
     "bnanalysis.landscape": ["Attractor", "Landscape", "WordLandscape", "read_attractors_csv", "read_landscape_json", "write_attractors_csv", "write_landscape_json"],
     "bnanalysis.measures": ["attractor_robustness", "average_sensitivity", "basin_entropy", "derrida_curve", "measures_table", "sensitivities"],
     "bnanalysis.reconstruction": ["Reconstruction", "reconstruct"],
-    "bnanalysis.sampling": ["SamplingOptions", "clopper_pearson_interval", "wilson_interval"],
+    "bnanalysis.sampling": ["SamplingOptions", "clopper_pearson_interval", "proportion_interval", "wilson_interval"],
     "bnanalysis.state_space": ["StateSpace", "parse_state", "state_string", "word_string"],
     "bnanalysis.transitions": ["clap_transitions", "read_transition_graphml", "read_transition_json", "transition_graph", "transition_table", "write_transition_graphml", "write_transition_json"],
 }  # fmt: skip
@@ -66,6 +68,6 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
     from bnanalysis.landscape import Attractor, Landscape, WordLandscape, read_attractors_csv, read_landscape_json, write_attractors_csv, write_landscape_json
     from bnanalysis.measures import attractor_robustness, average_sensitivity, basin_entropy, derrida_curve, measures_table, sensitivities
     from bnanalysis.reconstruction import Reconstruction, reconstruct
-    from bnanalysis.sampling import SamplingOptions, clopper_pearson_interval, wilson_interval
+    from bnanalysis.sampling import SamplingOptions, clopper_pearson_interval, proportion_interval, wilson_interval
     from bnanalysis.state_space import StateSpace, parse_state, state_string, word_string
     from bnanalysis.transitions import clap_transitions, read_transition_graphml, read_transition_json, transition_graph, transition_table, write_transition_graphml, write_transition_json
