@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from bnanalysis.cli import options
@@ -34,6 +35,9 @@ def register(sub) -> None:
     r.add_argument("--no-clap", action="store_true", help="no clap (phototaxis only)")
     r.add_argument("--no-perturb", action="store_true", help="no rotation perturbation")
     r.add_argument("--start-state", choices=["zeros", "random"], default=t["start_state"], help=f"initial BN state (default {t['start_state']})")
+    r.add_argument("--playback", action=argparse.BooleanOptionalAction, default=None,
+                   help="per-step Foxglove playback channels /trial/<i>/pose and /trial/<i>/state (default: for the trials "
+                   "within the first 1,000,000 steps; --playback: every trial; --no-playback: none, several times faster to write; docs/log-format.md)")
     options.add_world(r)
     options.add_seed(r)
     options.add_out(r, "run.mcap", help="output MCAP file")
@@ -101,7 +105,7 @@ def cmd_record(args) -> int:
     specs = make_trials(args.trials, task, net.n, args.seed)
     with options.progress(args, len(specs), "recording trials", unit="trials") as bar:
         path, summary = record_run(net, specs, args.out, coupling=coupling, world=world, task=task, seed=args.seed,
-                                   overwrite=args.force, progress=bar.update)
+                                   overwrite=args.force, progress=bar.update, playback=args.playback)
     options.say(args, f"{'trial':>5} {'E':>7} {'photo':>7} {'anti':>7}")
     for r in summary:
         options.say(args, f"{r['trial']:>5} {r['error']:7.3f} {r['phototaxis']:7.3f} {r['antiphototaxis']:7.3f}")
