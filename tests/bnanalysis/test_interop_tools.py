@@ -207,3 +207,34 @@ def test_boolforge_synchronous_attractors_and_basins_equal_ours(name, net):
     for cycle, fraction in zip(r["Attractors"], r["BasinSizes"]):
         got[rotate([format(s, f"0{n}b") for s in cycle])] = round(float(fraction) * 2**n)  # state x1 = most significant bit
     assert got == ours(net)
+
+
+# ----------------------------------------------------------------------------------- pandas / R
+def test_a_recording_read_into_pandas_reads_into_r_with_the_same_values(tmp_path):
+    """read_run(...).steps is a pandas DataFrame; written as CSV it reads into R with the same columns and sums."""
+    if shutil.which("Rscript") is None:
+        pytest.skip("Rscript is not installed (apt-get install r-base-core)")
+    from logs.run import read_run
+    from sim.recording import record_run
+    from sim.task import TaskConfig
+    from sim.trials import make_trials
+
+    task = TaskConfig(steps=50, clap_range=(20, 30))
+    net = random_network(20, 3, rng=1)
+    path, _ = record_run(net, make_trials(3, task, 20, 2), tmp_path / "run.mcap", task=task, playback=False)
+    steps = read_run(path).steps
+    steps.to_csv(tmp_path / "steps.csv", index=False)
+    script = (
+        "d <- read.csv(commandArgs(trailingOnly = TRUE)[1]); "
+        "cat(nrow(d), ncol(d), '\\n'); cat(names(d), '\\n'); "
+        "cat(sprintf('%.17g', colSums(d[, c('sector', 'score', 'x6', 'x7', 'pos_x')])), '\\n')"
+    )
+    r = subprocess.run(["Rscript", "-e", script, str(tmp_path / "steps.csv")], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    shape, names, sums = r.stdout.splitlines()
+    assert shape.split() == [str(len(steps)), str(steps.shape[1])]
+    assert names.split() == list(steps.columns)
+    want = [steps[c].astype(float).sum() for c in ("sector", "score", "x6", "x7")]
+    got = [float(v) for v in sums.split()]
+    assert got[:4] == want
+    assert abs(got[4] - steps["pos_x"].sum()) < 1e-12  # pandas writes the shortest repr that round-trips
