@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 _EXPORTS = {
     "sim.coupling": ["LIGHT_CODES", "Coupling", "light_code_table"],
     "sim.env": ["EpuckEnv"],
+    "sim.vector_env": ["EpuckVectorEnv"],
     "sim.kernel": ["Evaluation", "KernelNetwork", "evaluate", "kernel_network", "simulate"],
     "sim.network": ["BooleanNetwork", "random_network"],
     "sim.network_io": [
@@ -52,6 +53,7 @@ def __dir__() -> list[str]:
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
     from sim.coupling import LIGHT_CODES, Coupling, light_code_table
     from sim.env import EpuckEnv
+    from sim.vector_env import EpuckVectorEnv
     from sim.kernel import Evaluation, KernelNetwork, evaluate, kernel_network, simulate
     from sim.network import BooleanNetwork, random_network
     from sim.network_io import from_bnet, from_json, load_network, network_from_dict, network_to_dict, save_network, to_bnet, to_json
