@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import sys
 from pathlib import Path
@@ -36,6 +37,9 @@ def register(sub) -> None:
     r.add_argument("--no-clap", action="store_true", help="no clap (phototaxis only)")
     r.add_argument("--no-perturb", action="store_true", help="no rotation perturbation")
     r.add_argument("--start-state", choices=["zeros", "random"], default=t["start_state"], help=f"initial BN state (default {t['start_state']})")
+    r.add_argument("--playback", action=argparse.BooleanOptionalAction, default=None,
+                   help="per-step Foxglove playback channels /trial/<i>/pose and /trial/<i>/state (default: for the trials "
+                   "within the first 1,000,000 steps; --playback: every trial; --no-playback: none, several times faster to write; docs/log-format.md)")
     options.add_world(r)
     options.add_seed(r)
     options.add_out(r, "run.mcap", help="output MCAP file")
@@ -133,7 +137,7 @@ def cmd_record(args) -> int:
         with options.progress(args, len(specs), "recording trials", unit="trials") as bar, \
                 (contextlib.nullcontext() if small else options.compile_note(args)):
             path, summary = record_run(net, specs, out, coupling=coupling, world=world, task=task, seed=args.seed,
-                                       overwrite=args.force, progress=bar.update)
+                                       overwrite=args.force, progress=bar.update, playback=args.playback)
     except KeyboardInterrupt:
         kept = sorted(_partials(out) - before)
         where = f"the trials recorded so far are kept in '{kept[-1]}' (readable: bnrobot analyze/view it)" if kept else "nothing was kept"
