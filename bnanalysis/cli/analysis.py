@@ -124,6 +124,7 @@ def _summary(args, res, out: Path) -> None:
         options.say(args, "the network declares no sensor/motor roles: analysed autonomously (no input clamped); "
                     "clamping the sensors needs roles (a network from 'bnrobot design' or a recording has them)")
     options.say(args, res.landscape.summary(possible_only=not args.all_words))
+    options.say(args, res.update_note)
     if res.clap is not None and len(res.clap):
         c = res.clap
         options.say(args, f"\nclap transitions: {int(c['switched'].sum())} of {len(c)} (attractor, phase-group) outcomes switch attractor; "

@@ -41,6 +41,7 @@ def register(sub) -> None:
                    help="per-step Foxglove playback channels /trial/<i>/pose and /trial/<i>/state (default: for the trials "
                    "within the first 1,000,000 steps; --playback: every trial; --no-playback: none, several times faster to write; docs/log-format.md)")
     options.add_world(r)
+    options.add_update(r)
     options.add_seed(r)
     options.add_out(r, "run.mcap", help="output MCAP file")
     options.add_force(r, "an existing output file")
@@ -106,6 +107,7 @@ def cmd_record(args) -> int:
     world = options.world_config(args)
     coupling = options.coupling_config(args)
     task = task_config(args)
+    update = options.update_config(args)
     if args.trials < 1:
         raise ParameterError(f"The '--trials' option must be at least 1; got {args.trials}.")
     if args.network:
@@ -137,7 +139,7 @@ def cmd_record(args) -> int:
         with options.progress(args, len(specs), "recording trials", unit="trials") as bar, \
                 (contextlib.nullcontext() if small else options.compile_note(args)):
             path, summary = record_run(net, specs, out, coupling=coupling, world=world, task=task, seed=args.seed,
-                                       overwrite=args.force, progress=bar.update, playback=args.playback)
+                                       overwrite=args.force, progress=bar.update, playback=args.playback, update=update)
     except KeyboardInterrupt:
         kept = sorted(_partials(out) - before)
         where = f"the trials recorded so far are kept in '{kept[-1]}' (readable: bnrobot analyze/view it)" if kept else "nothing was kept"
@@ -151,5 +153,6 @@ def cmd_record(args) -> int:
     for r in summary:
         options.say(args, f"{r['trial']:>5} {r['error']:7.3f} {r['phototaxis']:7.3f} {r['antiphototaxis']:7.3f}")
     errs = np.array([r["error"] for r in summary])
-    options.say(args, f"median E {np.median(errs):.3f} over {len(summary)} trials x {task.steps} steps -> {path}")
+    options.say(args, f"median E {np.median(errs):.3f} over {len(summary)} trials x {task.steps} steps "
+                      f"({update} update) -> {path}")
     return 0
