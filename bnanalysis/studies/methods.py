@@ -9,11 +9,12 @@ same random network (a paired comparison).  The campaigns resume, so an interrup
 every finished run.
 
 The table has one row per variant: runs, successful runs (median training and test error below
-:data:`design.campaign.SUCCESS_ERROR`) with a Wilson 95 % interval, runs below
-:data:`design.campaign.GOOD_ERROR`, "phototaxis only" runs, the median over runs of the median test
-error, the best run, the trial-steps actually simulated (the compute behind the equal budget), and
-paired against the first variant (the paper's descent): the runs only one of the two solved and an
-exact McNemar test.
+:data:`design.campaign.SUCCESS_ERROR`) and runs below :data:`design.campaign.GOOD_ERROR`, each with
+its Clopper–Pearson 95 % interval (:mod:`design.stats`), the behaviour counts (:mod:`design.behaviour`),
+the median over runs of the median test error with its bootstrap 95 % interval, the best run, the
+trial-steps actually simulated (the compute behind the equal budget), and paired against the first
+variant (the paper's descent; run i of every variant starts from the same network): the runs only one
+of the two solved and the exact (binomial) McNemar test, for success and for median test error < 0.11.
 """
 
 from __future__ import annotations
@@ -31,7 +32,6 @@ from design.config import DesignConfig, paper_schedule
 from design.pipeline import load_result
 from logs.atomic import atomic_write
 from logs.errors import ParameterError
-from bnanalysis.sampling import wilson_interval
 
 __all__ = ["VARIANTS", "MethodComparison", "compare_methods", "method_table", "variant_name", "reduced_config"]
 
@@ -71,14 +71,16 @@ class MethodComparison:
 
     def markdown(self) -> str:
         """The table as Markdown (for docs)."""
-        cols = ["variant", "runs", "success", "success_rate", "success_ci", "good", "phototaxis_only",
-                "test_median_of_medians", "best_test_median", "wins/losses vs first", "McNemar p", "steps_simulated_per_run"]
+        cols = ["variant", "runs", "successful [95 % CP]", "median test E < 0.11 [95 % CP]", "solved / phototaxis only / neither",
+                "median of median test E [95 % bootstrap]", "best run's median test E", "wins/losses vs first", "McNemar p (success)",
+                "McNemar p (< 0.11)", "trial-steps per run"]
         t = self.table
         lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
         for r in t.itertuples(index=False):
-            vals = [r.variant, r.runs, r.success, f"{r.success_rate:.2f}", f"[{r.ci_low:.2f}, {r.ci_high:.2f}]", r.good,
-                    r.phototaxis_only, f"{r.test_median_of_medians:.3f}", f"{r.best_test_median:.3f}", f"{r.wins}/{r.losses}",
-                    f"{r.mcnemar_p:.3f}", f"{r.steps_simulated_per_run:.3g}"]
+            vals = [r.variant, r.runs, f"{r.success} [{r.ci_low:.2f}, {r.ci_high:.2f}]", f"{r.good} [{r.good_low:.2f}, {r.good_high:.2f}]",
+                    f"{r.solved} / {r.phototaxis_only} / {r.neither}",
+                    f"{r.test_median_of_medians:.3f} [{r.test_median_low:.3f}, {r.test_median_high:.3f}]", f"{r.best_test_median:.3f}",
+                    f"{r.wins}/{r.losses}", f"{r.mcnemar_p:.3f}", f"{r.good_mcnemar_p:.3f}", f"{r.steps_simulated_per_run:.3g}"]
             lines.append("| " + " | ".join(str(v) for v in vals) + " |")
         return "\n".join(lines)
 
@@ -101,9 +103,9 @@ def _check_variants(variants) -> list[tuple[str, str]]:
 
 def _mcnemar(wins: int, losses: int) -> float:
     """Exact two-sided McNemar test of paired successes: a binomial test of ``wins`` among the discordant pairs."""
-    from scipy.stats import binomtest
+    from design.stats import mcnemar
 
-    return float(binomtest(wins, wins + losses).pvalue) if wins + losses else 1.0
+    return mcnemar(wins, losses)
 
 
 def method_table(out: str | os.PathLike, variants: Sequence[tuple[str, str]] = VARIANTS, runs: int | None = None) -> pd.DataFrame:
@@ -114,23 +116,30 @@ def method_table(out: str | os.PathLike, variants: Sequence[tuple[str, str]] = V
     (exact two-sided McNemar test of the two; 1.0 for the baseline itself).
     """
     from design.campaign import campaign_tables
+    from design.stats import count_ci, median_ci
 
     out = Path(out)
     rows = []
     base_success: pd.Series | None = None
+    base_good: pd.Series | None = None
     for method, move in _check_variants(variants):
         d = out / variant_name(method, move)
         n_runs = runs if runs is not None else len(list((d / "runs").glob("run_*")))
         rt, _ = campaign_tables(d, n_runs)
         success = rt.set_index("run")["success"].astype(bool)
+        good = rt.set_index("run")["good"].astype(bool)
         if base_success is None:
-            base_success = success
+            base_success, base_good = success, good
         common = success.index.intersection(base_success.index)
         wins = int((success[common] & ~base_success[common]).sum())
         losses = int((~success[common] & base_success[common]).sum())
+        g_wins = int((good[common] & ~base_good[common]).sum())
+        g_losses = int((~good[common] & base_good[common]).sum())
         n = len(rt)
         k = int(rt["success"].sum()) if n else 0
-        lo, hi = wilson_interval(k, n) if n else (np.nan, np.nan)
+        kg = int(rt["good"].sum()) if n else 0
+        lo, hi = count_ci(k, n)
+        g_lo, g_hi = count_ci(kg, n)
         steps = []
         for i in rt["run"] if n else []:
             res = load_result(d / "runs" / f"run_{int(i):03d}") or {}
@@ -139,13 +148,19 @@ def method_table(out: str | os.PathLike, variants: Sequence[tuple[str, str]] = V
         rows.append({
             "variant": variant_name(method, move), "method": method, "move": move, "runs": n,
             "success": k, "success_rate": k / n if n else np.nan, "ci_low": lo, "ci_high": hi,
-            "good": int(rt["good"].sum()) if n else 0, "phototaxis_only": int(rt["phototaxis_only"].sum()) if n else 0,
+            "good": kg, "good_low": g_lo, "good_high": g_hi,
+            "solved": int((rt["behaviour"] == "solved").sum()) if n else 0,
+            "phototaxis_only": int((rt["behaviour"] == "phototaxis only").sum()) if n else 0,
+            "antiphototaxis_only": int((rt["behaviour"] == "antiphototaxis only").sum()) if n else 0,
+            "neither": int((rt["behaviour"] == "neither").sum()) if n else 0,
             "train_median_of_medians": float(rt["train_median"].median()) if n else np.nan,
             "test_median_of_medians": float(test.median()) if n else np.nan,
+            "test_median_low": median_ci(test)[0] if n else np.nan, "test_median_high": median_ci(test)[1] if n else np.nan,
             "best_test_median": float(test.min()) if n else np.nan,
             "seconds_per_run": float(rt["seconds"].mean()) if n else np.nan,
             "steps_simulated_per_run": float(np.nanmean(steps)) if steps else np.nan,
             "paired_runs": int(len(common)), "wins": wins, "losses": losses, "mcnemar_p": _mcnemar(wins, losses),
+            "good_wins": g_wins, "good_losses": g_losses, "good_mcnemar_p": _mcnemar(g_wins, g_losses),
         })
     return pd.DataFrame(rows)
 

@@ -66,6 +66,14 @@ def test_compare_methods_on_an_equal_budget_resumes(tmp_path):
     # paired against the first variant: same starting networks, so wins - losses is the difference of successes
     assert t.loc["descent_flip", "wins"] == t.loc["descent_flip", "losses"] == 0 and t.loc["descent_flip", "mcnemar_p"] == 1.0
     assert ((t["wins"] - t["losses"]) == (t["success"] - t.loc["descent_flip", "success"])).all()
+    from design.stats import count_ci, mcnemar
+
+    for r in t.itertuples():
+        assert (r.ci_low, r.ci_high) == pytest.approx(count_ci(int(r.success), 2))  # Clopper-Pearson, not Wilson
+        assert (r.good_low, r.good_high) == pytest.approx(count_ci(int(r.good), 2))
+        assert r.solved + r.phototaxis_only + r.antiphototaxis_only + r.neither == 2
+        assert r.good_mcnemar_p == mcnemar(int(r.good_wins), int(r.good_losses))
+        assert r.test_median_low <= r.test_median_of_medians <= r.test_median_high
     # resuming runs nothing again and gives the same table
     seen.clear()
     again = compare_methods(tmp_path, config=cfg, variants=vs, runs=2, seed=4, workers=0, progress=lambda v, i, r: seen.append(v))
