@@ -2,7 +2,8 @@
 
 Per network (:func:`network_table`): training and test error (median and quartiles; from
 ``result.json`` when the network comes from a run directory, else evaluated on the study's trials),
-the success flag of :mod:`design.campaign`, the attractors under every input word the sensors can
+the medians of the error's phototaxis and antiphototaxis parts and the ``behaviour`` label
+(:mod:`design.behaviour`), the success flag of :mod:`design.campaign`, the attractors under every input word the sensors can
 produce, the clap transitions that switch attractor, the nodes that can influence the wheels (the
 output nodes and their ancestors in the regulatory graph; incoming edges of the clamped input
 nodes do not count) -- structurally and through the regulators each truth table really depends on
@@ -116,8 +117,17 @@ class Comparison:
         """A few readable lines."""
         n = self.networks
         lines = [f"{len(n)} networks compared" + (f" (campaign {self.campaign})" if self.campaign else "")]
-        cols = ["name", "train_median", "test_median", "success", "attractors_mean", "clap_switching", "n_influencing", "derrida_1"]
+        cols = ["name", "train_median", "test_median", "test_median_photo", "test_median_anti", "behaviour", "success",
+                "attractors_mean", "clap_switching", "n_influencing", "derrida_1"]
         lines.append(n[cols].to_string(index=False, float_format=lambda v: f"{v:.3f}", max_rows=40))
+        from design.behaviour import BEHAVIOURS
+        from design.stats import fmt_count, fmt_median
+
+        k = len(n)
+        lines.append(f"successful: {fmt_count(int(n['success'].sum()), k)}; median test error < {GOOD_ERROR}: "
+                     f"{fmt_count(int(n['good'].sum()), k)} (counts: Clopper-Pearson 95 % intervals)")
+        lines.append("behaviours: " + "; ".join(f"{b} {fmt_count(int((n['behaviour'] == b).sum()), k)}" for b in BEHAVIOURS))
+        lines.append(f"median over networks of the median test error: {fmt_median(n['test_median'].fillna(n['train_median']))} (bootstrap 95 %)")
         if len(self.pairs):
             p = self.pairs
             lines.append(
@@ -341,6 +351,18 @@ def network_profile(subject: Subject, sets: StudySets) -> tuple[dict, list[dict]
     med_test = row["test_median"] if te.size else row["train_median"]
     row["success"] = bool(row["train_median"] < SUCCESS_ERROR and med_test < SUCCESS_ERROR)
     row["good"] = bool(med_test < GOOD_ERROR)
+    from design.behaviour import set_parts, trial_parts
+
+    labels = {}
+    for which, specs in (("train", sets.train_specs), ("test", sets.test_specs)):
+        if specs:
+            p = trial_parts(net, specs, task=sets.task, coupling=c, world=cfg.world)
+            sp = set_parts(p["error"], p["photo"], p["anti"])
+            row[f"{which}_median_photo"], row[f"{which}_median_anti"] = sp["median_photo"], sp["median_anti"]
+            labels[which] = sp["behaviour"]
+        else:
+            row[f"{which}_median_photo"] = row[f"{which}_median_anti"] = np.nan
+    row["behaviour"] = labels.get("test", labels.get("train"))
     land = synchronous_landscape(net, c, words="possible", autonomous=False)
     words, wrows = {}, []
     for wl in land.words.values():

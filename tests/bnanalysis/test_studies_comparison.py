@@ -123,6 +123,7 @@ def test_known_trajectory_distance_and_landscape_similarity():
     n = nets.set_index("name")
     assert (n["errors_from"] == "evaluated").all()
     assert n.loc["still", "train_median"] == 1.0 and not n.loc["still", "success"]  # never moves: scores nothing
+    assert n.loc["still", "train_median_photo"] == 1.0 and n.loc["still", "behaviour"] == "neither"
     assert set(att["word"]) == {"".join(map(str, w)) for w in cfg.coupling.possible_words()}
     assert n.loc["fwd", "n_influencing"] >= 2 and "x6" in n.loc["fwd", "influencing"]
     assert n.loc["fwd", "n_influencing_effective"] == 2  # constant wheel tables depend on nothing
@@ -160,6 +161,12 @@ def test_campaign_comparison_uses_result_json(campaign, tmp_path):
         res = json.loads((campaign / "runs" / r.name / "result.json").read_text())
         assert r.errors_from == "result.json"
         assert r.train_median == pytest.approx(res["train_median"]) and r.test_median == pytest.approx(res["test_median"])
+    from design.campaign import campaign_tables
+
+    rt = campaign_tables(campaign, 3)[0]
+    assert cmp.networks["behaviour"].tolist() == rt["behaviour"].tolist()  # the campaign's labels
+    assert np.allclose(cmp.networks["test_median_photo"], rt["test_median_photo"])
+    assert "behaviours: solved " in cmp.summary() and "Clopper-Pearson" in cmp.summary()
     # the same networks as files: evaluated on the same sets, with the same errors
     files = [campaign / "runs" / f"run_{i:03d}" / "network.json" for i in range(3)]
     cmp2 = compare_networks(files, n_test=3)  # an override: results beside the files are not used
