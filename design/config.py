@@ -16,9 +16,10 @@ from pathlib import Path
 from logs.errors import ParameterError, check_range
 from sim.coupling import Coupling
 from sim.task import TaskConfig
+from sim.update import UpdateScheme
 from sim.world import WorldConfig
 
-__all__ = ["Phase", "DesignConfig", "paper_schedule", "load_config"]
+__all__ = ["Phase", "DesignConfig", "paper_clap_range", "paper_schedule", "load_config"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -39,10 +40,18 @@ class Phase:
         return {"iterations": self.iterations, "task": self.task.to_dict()}
 
 
+def paper_clap_range(steps: int) -> tuple[int, int]:
+    """The paper's clap window {500..650} of T = 1000, scaled to a trial of ``steps`` steps.
+
+    >>> paper_clap_range(1000), paper_clap_range(200), paper_clap_range(1)
+    ((500, 650), (100, 130), (1, 1))
+    """
+    return (max(1, round(0.5 * steps)), max(1, round(0.65 * steps)))
+
+
 def paper_schedule(iterations: tuple[int, int] = (5000, 20000), steps: tuple[int, int] = (500, 1000), *, alpha: float = 0.5, n_claps: int = 1, perturb: bool = True, start_state: str = "zeros") -> tuple[Phase, ...]:
     """The paper's two phases: phototaxis only (no clap), then the full task with the clap."""
-    # the paper's clap window {500..650} of T = 1000, scaled to the phase's T
-    clap_range = (max(1, round(0.5 * steps[1])), max(1, round(0.65 * steps[1])))
+    clap_range = paper_clap_range(steps[1])
     base = TaskConfig(steps=steps[1], n_claps=n_claps, clap_range=clap_range, alpha=alpha, perturb=perturb, start_state=start_state)
     first = base.replace(steps=steps[0], n_claps=0)
     return (Phase(iterations=iterations[0], task=first), Phase(iterations=iterations[1], task=base))
@@ -70,6 +79,8 @@ class DesignConfig:
     """Physics and noise."""
     coupling: Coupling = field(default_factory=Coupling)
     """Sensor/actuator coupling."""
+    update: UpdateScheme = field(default_factory=UpdateScheme)
+    """The network's update scheme in the robot loop (sim.update). Paper: synchronous, deterministic."""
     shortcuts: bool = True
     """Use the exact shortcuts (skip flips of unread entries, early rejection); results are identical."""
     method: str = "descent"
@@ -149,6 +160,8 @@ class DesignConfig:
             d["world"] = WorldConfig.from_dict(d["world"])
         if "coupling" in d:
             d["coupling"] = Coupling.from_dict(d["coupling"])
+        if "update" in d:
+            d["update"] = UpdateScheme.parse(d["update"]) if isinstance(d["update"], str) else UpdateScheme.from_dict(d["update"])
         try:
             return cls(**d)
         except TypeError as exc:
