@@ -184,7 +184,7 @@ def random_search(config, seed: int, *, budget: int | None = None, sets=None, pr
         raise ParameterError(f"The 'budget' parameter must be a positive int; got {budget!r}.")
     sets = sets if sets is not None else design_sets(config)[-1]
     task = sets.task
-    batch = batch_of(list(sets.train), task.steps, config.world, task.alpha, config.n_nodes)
+    batch = batch_of(list(sets.train), task.steps, config.world, task.alpha, config.n_nodes, update=config.update)
     best, best_err = None, np.inf
     for i, s in enumerate(spawn_seeds(seed, int(budget))):
         net = initial_network(config, s)
@@ -280,7 +280,7 @@ def evaluate_baselines(config, *, n_random: int = 30, search_runs: int = 10, bud
     sets = design_sets(config)[-1]
     if not sets.test:
         raise ParameterError("The configuration's 'n_test' is 0; baselines are evaluated on the test set.")
-    kw = {"task": sets.task, "coupling": config.coupling, "world": config.world}
+    kw = {"task": sets.task, "coupling": config.coupling, "world": config.world, "update": config.update}
     rows, nets = [], []
 
     def judge(name, net_list, extra=None):

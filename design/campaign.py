@@ -275,7 +275,7 @@ def _run_parts(run_dir: Path, res: dict) -> dict[str, dict[str, np.ndarray]]:
     net = load_network(run_dir / "network.json")
     out = {}
     for which, specs, stored in (("train", sets.train, res["train_errors"]), ("test", sets.test, res["test_errors"])):
-        parts = trial_parts(net, specs, task=config.test_task, coupling=config.coupling, world=config.world)
+        parts = trial_parts(net, specs, task=config.test_task, coupling=config.coupling, world=config.world, update=config.update)
         if not np.allclose(parts["error"], np.asarray(stored, dtype=np.float64), rtol=0, atol=1e-12):
             raise BNRoboticsError(f"The run in {str(run_dir)!r}: its {which} errors re-simulated from network.json and sets.json "
                                   "differ from those in result.json; the run's files do not belong together.")
@@ -369,7 +369,7 @@ def campaign_levels(out: str | os.PathLike, runs_df: pd.DataFrame) -> dict:
     res = load_result(first)
     config = DesignConfig.from_dict(res["config"])
     sets = TrialSets.from_dict(json.loads((first / "sets.json").read_text())[-1])
-    kw = {"task": config.test_task, "coupling": config.coupling, "world": config.world}
+    kw = {"task": config.test_task, "coupling": config.coupling, "world": config.world, "update": config.update}
     solver = solver_network(config.coupling)
     randoms = [load_network(out / "runs" / f"run_{int(i):03d}" / "initial_network.json") for i in runs_df["run"]]
     levels: dict = {}

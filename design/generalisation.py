@@ -90,7 +90,7 @@ def generalisation(campaign: str | os.PathLike, *, conditions: Mapping[str, tupl
         task, world = condition_setting(config, cond, conditions)
         specs = make_trials(n_test, task, config.n_nodes, test_seed)
         for run, net in nets:
-            p = trial_parts(net, specs, task=task, coupling=config.coupling, world=world)
+            p = trial_parts(net, specs, task=task, coupling=config.coupling, world=world, update=config.update)
             s = set_parts(p["error"], p["photo"], p["anti"])
             rows.append({"run": run, "condition": cond, "median_error": s["median"], "q1_error": s["q1"], "q3_error": s["q3"],
                          "median_photo": s["median_photo"], "median_anti": s["median_anti"], "behaviour": s["behaviour"]})

@@ -42,7 +42,7 @@ def phase1_table(config: DesignConfig, seeds: Sequence[int], *, progress: Callab
     from design.objective import make_sets
     from design.pipeline import design_sets
 
-    kw = {"coupling": config.coupling, "world": config.world}
+    kw = {"coupling": config.coupling, "world": config.world, "update": config.update}
     task1 = config.schedule[0].task
     sets1 = make_sets(task1, config.n_nodes, config.set_seed, config.n_train, config.n_test or 100)
     flat = task1.replace(perturb=False)
