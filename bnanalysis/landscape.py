@@ -15,7 +15,8 @@ Files
 ``write_landscape_json`` writes ``{"format": "bnrobotics.landscape", "version": 1, ...}`` with the
 network, the roles, the options and every word's attractors (not the per-state maps, which are
 recomputed from the network on demand after :func:`read_landscape_json`).
-``write_attractors_csv`` writes one row per attractor (columns in :data:`ATTRACTOR_COLUMNS`).
+``write_attractors_csv`` writes one row per attractor (columns in :data:`ATTRACTOR_COLUMNS`), bit
+strings prefixed ``b`` so that pandas and R read them as text (:mod:`bnanalysis.tables`).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from logs.atomic import atomic_write, atomic_write_text
+from logs.atomic import atomic_write_text
 from logs.errors import ParameterError
 from logs.jsonable import json_dumps
 from sim.coupling import Coupling
@@ -37,6 +38,7 @@ from sim.network import BooleanNetwork
 from bnanalysis.basins import exhaustive_maps, strong_basin_map
 from bnanalysis.dynamics import Clamping, find_cycles
 from bnanalysis.state_space import StateSpace, parse_state, parse_word, state_string, word_string
+from bnanalysis.tables import read_table_csv, write_table_csv
 
 __all__ = [
     "Attractor",
@@ -630,13 +632,12 @@ def read_landscape_json(path: str | os.PathLike[str]) -> Landscape:
 
 
 def write_attractors_csv(landscape: Landscape, path: str | os.PathLike[str], *, overwrite: bool = True) -> None:
-    """Write the attractor table (:meth:`Landscape.table`) as CSV (atomically)."""
-    with atomic_write(path, "w", overwrite=overwrite, newline="") as f:
-        landscape.table().to_csv(f, index=False)
+    """Write the attractor table (:meth:`Landscape.table`) as CSV (atomically; bit strings prefixed ``b``, see :mod:`bnanalysis.tables`)."""
+    write_table_csv(landscape.table(), path, overwrite=overwrite)
 
 
 def read_attractors_csv(path: str | os.PathLike[str]) -> pd.DataFrame:
-    """Read an attractor table, keeping ``word``, ``states`` and ``outputs`` as strings."""
-    df = pd.read_csv(path, dtype={"word": str, "states": str, "outputs": str, "behaviour": str}, keep_default_na=False,
-                     na_values={c: [""] for c in ATTRACTOR_COLUMNS if c not in ("word", "states", "outputs", "behaviour")})
+    """Read an attractor table: ``word``, ``states``, ``outputs`` and ``behaviour`` as strings (the ``b`` prefix removed)."""
+    df = read_table_csv(path, dtype={"word": str, "states": str, "outputs": str, "behaviour": str}, keep_default_na=False,
+                        na_values={c: [""] for c in ATTRACTOR_COLUMNS if c not in ("word", "states", "outputs", "behaviour")})
     return df

@@ -1,9 +1,12 @@
 """Analyse a network or a recorded run and write the results to a directory (``bnrobot analyze``).
 
 For a network: the synchronous landscape (``landscape.json``, ``attractors.csv``), the input-driven
-transition graph (``transitions.graphml``, ``transitions.json``), the clap transitions
+transition graph (``transitions.graphml``, ``transitions.json``; with ``autonomous=True`` the
+perturbation graph of the autonomous network instead, ``perturbations.graphml`` and
+``perturbations.json``), the clap transitions
 (``clap_transitions.csv``) and the dynamical measures (``measures.csv``, ``derrida.csv``); with
-``asynchronous=True`` also ``async_attractors.csv``.  For a recording, in addition, the per-step
+``asynchronous=True`` also ``async_attractors.csv``.  CSV bit strings carry the prefix ``b``
+(:mod:`bnanalysis.tables`).  For a recording, in addition, the per-step
 reconstruction (``reconstruction.parquet``), the attractor changes (``attractor_changes.csv``) and
 the empirical state graph of the visited states (``visited.graphml``).
 """
@@ -22,7 +25,8 @@ from bnanalysis.attractors import synchronous_landscape
 from bnanalysis.landscape import Landscape, write_attractors_csv, write_landscape_json
 from bnanalysis.measures import derrida_curve, measures_table
 from bnanalysis.reconstruction import Reconstruction, reconstruct
-from bnanalysis.transitions import clap_transitions, transition_graph, write_transition_graphml, write_transition_json
+from bnanalysis.tables import write_table_csv
+from bnanalysis.transitions import clap_transitions, perturbation_graph, transition_graph, write_transition_graphml, write_transition_json
 from logs.atomic import atomic_write
 from logs.errors import ParameterError, RecordingError
 from sim.coupling import Coupling
@@ -47,8 +51,7 @@ class Analysis:
 
 
 def _csv(df: pd.DataFrame, path: Path, files: list[Path]) -> None:
-    with atomic_write(path, "w") as f:
-        df.to_csv(f, index=False)
+    write_table_csv(df, path)  # bit strings prefixed 'b', so that pandas and R read them as text
     files.append(path)
 
 
@@ -110,7 +113,12 @@ def analyze(
     write_attractors_csv(land, out / "attractors.csv")
     files += [out / "landscape.json", out / "attractors.csv"]
     res = Analysis(net, coupling, land, files=files)
-    if not autonomous:
+    if autonomous:
+        res.graph = perturbation_graph(land)
+        write_transition_graphml(res.graph, out / "perturbations.graphml")
+        write_transition_json(res.graph, out / "perturbations.json")
+        files += [out / "perturbations.graphml", out / "perturbations.json"]
+    else:
         res.graph = transition_graph(land)
         write_transition_graphml(res.graph, out / "transitions.graphml")
         write_transition_json(res.graph, out / "transitions.json")

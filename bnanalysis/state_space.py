@@ -109,13 +109,15 @@ def state_string(code: int, n: int) -> str:
 
 
 def parse_state(text: str) -> int:
-    """Inverse of :func:`state_string`.
+    """Inverse of :func:`state_string` (a leading ``b``, as in the CSV files of :mod:`bnanalysis.tables`, is accepted).
 
     Raises
     ------
     ParameterError
         If ``text`` is not a string of 0s and 1s.
     """
+    if isinstance(text, str) and len(text) > 1 and text[0] == "b":
+        text = text[1:]
     if not isinstance(text, str) or not text or set(text) - {"0", "1"}:
         raise ParameterError(f"A state must be a non-empty string of 0 and 1 (x1 first); got {text!r}.")
     return sum(1 << i for i, ch in enumerate(text) if ch == "1")
@@ -131,6 +133,8 @@ def word_string(word: Sequence[int] | None) -> str:
 def parse_word(word: str | Sequence[int] | int, m: int) -> tuple[int, ...]:
     """Normalise an input word given as a bit string, a sequence of bits or an index to a tuple of bits.
 
+    A bit string may carry the leading ``b`` of the CSV files (:mod:`bnanalysis.tables`).
+
     Raises
     ------
     ParameterError
@@ -140,7 +144,9 @@ def parse_word(word: str | Sequence[int] | int, m: int) -> tuple[int, ...]:
         if not 0 <= int(word) < (1 << m):
             raise ParameterError(f"An input word index must be in [0, {(1 << m) - 1}]; got {int(word)}.")
         return index_word(int(word), m)
-    bits = tuple(word) if not isinstance(word, str) else tuple(word)
+    if isinstance(word, str) and len(word) > m and word[:1] == "b":
+        word = word[1:]
+    bits = tuple(word)
     try:
         out = tuple(int(b) for b in bits)
     except (TypeError, ValueError):

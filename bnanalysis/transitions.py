@@ -10,16 +10,24 @@ attractor-id and distance maps.
 
 :func:`transition_graph` collects these into a :class:`networkx.MultiDiGraph`:
 
-* nodes ``(word, attractor id)`` with attributes ``word``, ``attractor``, ``period``,
-  ``basin_size``, ``basin_fraction``, ``basin_estimated``, ``behaviour``, ``states`` (bit strings
-  separated by spaces), ``possible``;
+* nodes ``(word, attractor id)`` with attributes ``label`` (``"00001:0 forward"``), ``word``,
+  ``attractor``, ``period``, ``basin_size``, ``basin_fraction``, ``basin_estimated``, ``behaviour``,
+  ``states`` (bit strings separated by spaces), ``possible``;
 * an edge A -> B (key ``"u->u'"``) for every change ``u -> u'`` and every B reached from some phase
-  of A, with ``u``, ``u_prime``, ``fraction`` (of A's phases that lead to B; the fractions of one
-  (A, u') sum to 1), ``n_phases``, ``phases`` (space-separated phase indices into A's cycle),
-  ``transient_mean``, ``transient_min``, ``transient_max`` (steps under ``u'`` until on B).
+  of A, with ``u``, ``u_prime``, ``weight`` and ``fraction`` (the same number: the fraction of A's
+  phases that lead to B; the fractions of one (A, u') sum to 1), ``n_phases``, ``phases``
+  (space-separated phase indices into A's cycle), ``transient_mean``, ``transient_min``,
+  ``transient_max`` (steps under ``u'`` until on B).
 
 Every attribute is a GraphML scalar or string.  :func:`clap_transitions` answers "what happens
-on a clap": sound on for one step, then off again.
+on a clap": sound on for one step, then off again.  :func:`perturbation_graph` is the graph of a
+landscape without inputs (the autonomous network): where single-node flips of an attractor's
+states lead.
+
+Files: JSON in networkx's node-link format (``networkx.node_link_graph`` reads it back as a
+directed multigraph, node ids ``"word:attractor"``; we add ``"format"`` and ``"version"`` at the top
+level, which networkx ignores) and GraphML (``label`` on nodes and ``weight`` on edges, as Gephi
+and Cytoscape expect).
 
 Examples
 --------
@@ -48,6 +56,7 @@ import pandas as pd
 
 from logs.atomic import atomic_write, atomic_write_text
 from logs.errors import ParameterError
+from logs.jsonable import json_dumps
 from bnanalysis.dynamics import step_states
 from bnanalysis.landscape import Attractor, Landscape, WordLandscape
 from bnanalysis.state_space import word_string
@@ -56,6 +65,7 @@ __all__ = [
     "transition_graph",
     "transition_table",
     "clap_transitions",
+    "perturbation_graph",
     "write_transition_graphml",
     "read_transition_graphml",
     "write_transition_json",
@@ -65,8 +75,8 @@ __all__ = [
 ]
 
 FORMAT = "bnrobotics.transitions"
-_NODE_ATTRS = ("word", "attractor", "period", "basin_size", "basin_fraction", "basin_estimated", "behaviour", "states", "possible")
-_EDGE_ATTRS = ("u", "u_prime", "fraction", "n_phases", "phases", "transient_mean", "transient_min", "transient_max")
+_NODE_ATTRS = ("label", "word", "attractor", "period", "basin_size", "basin_fraction", "basin_estimated", "behaviour", "states", "possible")
+_EDGE_ATTRS = ("u", "u_prime", "weight", "fraction", "n_phases", "phases", "transient_mean", "transient_min", "transient_max")
 
 
 def _check_sync(landscape: Landscape, what: str) -> None:
@@ -78,8 +88,14 @@ def _check_sync(landscape: Landscape, what: str) -> None:
         raise ParameterError(f"{what} needs input nodes; the landscape has none.")
 
 
+def _label(wl: WordLandscape, attractor: int, behaviour: str) -> str:
+    head = f"{wl.word_string}:{attractor}" if wl.word is not None else f"#{attractor}"
+    return f"{head} {behaviour}" if behaviour else head
+
+
 def _node_attrs(wl: WordLandscape, a: Attractor, n: int) -> dict[str, Any]:
     return {
+        "label": _label(wl, a.id, a.behaviour),
         "word": wl.word_string,
         "attractor": a.id,
         "period": a.period,
@@ -94,7 +110,7 @@ def _node_attrs(wl: WordLandscape, a: Attractor, n: int) -> dict[str, Any]:
 
 def _unknown_attrs(wl: WordLandscape) -> dict[str, Any]:
     return {
-        "word": wl.word_string, "attractor": -1, "period": 0, "basin_size": 0.0, "basin_fraction": 0.0,
+        "label": _label(wl, -1, "unknown"), "word": wl.word_string, "attractor": -1, "period": 0, "basin_size": 0.0, "basin_fraction": 0.0,
         "basin_estimated": True, "behaviour": "unknown (not found by sampling)", "states": "", "possible": bool(wl.possible),
     }
 
@@ -111,6 +127,7 @@ def _outcomes(ids: np.ndarray, dists: np.ndarray) -> list[tuple[int, dict[str, A
             (
                 int(b),
                 {
+                    "weight": ph.size / period,
                     "fraction": ph.size / period,
                     "n_phases": int(ph.size),
                     "phases": " ".join(str(int(p)) for p in ph),
@@ -251,6 +268,68 @@ def clap_transitions(landscape: Landscape, *, duration: int = 1, sound: int | No
     return pd.DataFrame(rows, columns=cols)
 
 
+def perturbation_graph(landscape: Landscape | WordLandscape, *, word: str | None = None) -> nx.MultiDiGraph:
+    """Where single-node flips lead: the attractor graph of one landscape (the autonomous one by default).
+
+    For every attractor A, every state of A and every free node, the node is flipped and the
+    state evolves (synchronously, same word) until it is on an attractor B.  An edge A -> B
+    (key ``"flip"``) carries ``weight`` and ``fraction``: the fraction of A's ``period x f`` flips
+    that lead to B (the self-loop's fraction is A's robustness, as in
+    :func:`bnanalysis.measures.attractor_robustness`), ``n_flips``, and ``transient_mean`` /
+    ``min`` / ``max`` (steps until on B).  Nodes are ``(word, attractor id)`` with the attributes of
+    :func:`transition_graph` (``word`` is ``''`` for the autonomous network, ``label`` ``"#0 forward"``).
+
+    Parameters
+    ----------
+    landscape : Landscape or WordLandscape
+        Synchronous.
+    word : str, optional
+        With a Landscape: which word (default: the autonomous network, else the only word).
+
+    Returns
+    -------
+    networkx.MultiDiGraph
+        Graph attributes ``kind="perturbations"``, ``word``, ``n_nodes``.
+
+    Raises
+    ------
+    ParameterError
+        If the landscape is asynchronous, or the word was not analysed.
+    """
+    if isinstance(landscape, Landscape):
+        if landscape.update != "synchronous":
+            raise ParameterError(f"The perturbation graph needs a synchronous landscape; got update={landscape.update!r}.")
+        try:
+            wl = landscape[word] if word is not None else (landscape.autonomous or next(iter(landscape.words.values())))
+        except (KeyError, StopIteration):
+            raise ParameterError(f"The 'word' parameter must name an analysed word (or the autonomous network); got {word!r}.") from None
+    elif isinstance(landscape, WordLandscape):
+        wl = landscape
+        if wl.update != "synchronous":
+            raise ParameterError(f"The perturbation graph needs a synchronous landscape; got update={wl.update!r}.")
+    else:
+        raise ParameterError(f"The 'landscape' parameter must be a Landscape or WordLandscape; got {type(landscape).__name__}.")
+    n, f = wl.space.n, wl.n_free
+    g = nx.MultiDiGraph(kind="perturbations", word=wl.word_string, n_nodes=n)
+    for a in wl.attractors:
+        g.add_node((wl.word_string, a.id), **_node_attrs(wl, a, n))
+    for a in wl.attractors:
+        local = wl.space.to_local(np.array(a.states, np.int64))
+        flips = (local[:, None] ^ (np.int64(1) << np.arange(f, dtype=np.int64))[None, :]).reshape(-1)
+        ids, dists = wl.locate(flips, local=True)
+        for b in np.unique(ids):
+            sel = ids == b
+            d = dists[sel]
+            known = d[d >= 0]
+            if b < 0 and (wl.word_string, -1) not in g:
+                g.add_node((wl.word_string, -1), **_unknown_attrs(wl))
+            frac = int(sel.sum()) / flips.size
+            g.add_edge((wl.word_string, a.id), (wl.word_string, int(b)), key="flip", weight=frac, fraction=frac,
+                       n_flips=int(sel.sum()), transient_mean=float(known.mean()) if known.size else -1.0,
+                       transient_min=int(known.min()) if known.size else -1, transient_max=int(known.max()) if known.size else -1)
+    return g
+
+
 # ---------------------------------------------------------------------------- files
 def _node_id(node: tuple[str, int]) -> str:
     return f"{node[0]}:{node[1]}"
@@ -262,17 +341,17 @@ def _parse_node_id(text: str) -> tuple[str, int]:
 
 
 def transition_graph_to_dict(graph: nx.MultiDiGraph) -> dict[str, Any]:
-    """JSON-serialisable form: ``{"format": "bnrobotics.transitions", "version": 1, "graph", "nodes", "edges"}``."""
-    nodes = [{"id": _node_id(v), **{k: d[k] for k in _NODE_ATTRS}} for v, d in graph.nodes(data=True)]
-    edges = [
-        {"source": _node_id(a), "target": _node_id(b), "key": k, **{x: d[x] for x in _EDGE_ATTRS}}
-        for a, b, k, d in graph.edges(keys=True, data=True)
-    ]
-    return {"format": FORMAT, "version": 1, "graph": dict(graph.graph), "nodes": nodes, "edges": edges}
+    """networkx node-link form, node ids ``"word:attractor"``, plus ``"format": "bnrobotics.transitions"`` and ``"version": 2``.
+
+    ``networkx.node_link_graph(d)`` reads it back as a directed multigraph with the same nodes,
+    edges (keys included) and attributes.
+    """
+    h = nx.relabel_nodes(graph, _node_id, copy=True)
+    return {"format": FORMAT, "version": 2, **nx.node_link_data(h, edges="edges")}
 
 
 def transition_graph_from_dict(d: Mapping[str, Any]) -> nx.MultiDiGraph:
-    """Inverse of :func:`transition_graph_to_dict`.
+    """Inverse of :func:`transition_graph_to_dict` (nodes back to ``(word, attractor)``; version 1 files read too).
 
     Raises
     ------
@@ -282,17 +361,16 @@ def transition_graph_from_dict(d: Mapping[str, Any]) -> nx.MultiDiGraph:
     if not isinstance(d, Mapping) or d.get("format") != FORMAT:
         got = d.get("format") if isinstance(d, Mapping) else type(d).__name__
         raise ParameterError(f"A transition-graph JSON must have \"format\": \"{FORMAT}\"; got {got!r}.")
-    g = nx.MultiDiGraph(**d.get("graph", {}))
-    for nd in d["nodes"]:
-        g.add_node(_parse_node_id(nd["id"]), **{k: nd[k] for k in _NODE_ATTRS})
-    for e in d["edges"]:
-        g.add_edge(_parse_node_id(e["source"]), _parse_node_id(e["target"]), key=e["key"], **{x: e[x] for x in _EDGE_ATTRS})
-    return g
+    body = {"directed": True, "multigraph": True, **{k: v for k, v in d.items() if k not in ("format", "version")}}
+    h = nx.node_link_graph(body, directed=True, multigraph=True, edges="edges")
+    if not (h.is_directed() and h.is_multigraph()):
+        raise ParameterError("A transition-graph JSON must be a directed multigraph (\"directed\": true, \"multigraph\": true).")
+    return nx.relabel_nodes(h, _parse_node_id, copy=True)
 
 
 def write_transition_json(graph: nx.MultiDiGraph, path: str | os.PathLike[str], *, overwrite: bool = True) -> None:
     """Write a transition graph as JSON (atomically)."""
-    atomic_write_text(path, json.dumps(transition_graph_to_dict(graph), indent=1) + "\n", overwrite=overwrite)
+    atomic_write_text(path, json_dumps(transition_graph_to_dict(graph), name="graph", indent=1) + "\n", overwrite=overwrite)
 
 
 def read_transition_json(path: str | os.PathLike[str]) -> nx.MultiDiGraph:
