@@ -7,6 +7,7 @@ import pandas as pd
 import pytest
 
 from bnanalysis.cli import main
+from bnanalysis.landscape import read_attractors_csv
 from logs.run import read_run
 from sim import Coupling, TaskConfig, make_trials, random_network, save_network, simulate
 
@@ -62,11 +63,11 @@ def test_analyze_recording(tmp_path, net_file, capsys):
     assert main(["analyze", str(rec), "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "reconstruction: 160 steps" in text
-    att = pd.read_csv(out / "attractors.csv", dtype={"word": str, "states": str})
+    att = read_attractors_csv(out / "attractors.csv")  # bit strings written as b00001 (pandas/R read text)
     for col in ("word", "attractor", "period", "basin_size", "states", "behaviour"):
         assert col in att.columns
     # basins of each word cover the 2^15 free states exactly
-    sizes = att.groupby("word")["basin_size"].sum()
+    sizes = att[att["word"] != ""].groupby("word")["basin_size"].sum()  # "" = the autonomous network
     assert (sizes == 2**15).all() and len(sizes) == 32
     assert all(len(s) == 20 for s in att["states"].str.split(" ").explode())
     steps = pd.read_parquet(out / "reconstruction.parquet")
@@ -86,6 +87,7 @@ def test_analyze_network_autonomous(tmp_path, net_file):
     assert main(["analyze", str(p), "--autonomous", "--out", str(tmp_path / "a")]) == 0
     att = pd.read_csv(tmp_path / "a" / "attractors.csv", dtype={"word": str})
     assert att["word"].isna().all() and att["basin_size"].sum() == 2**20
+    assert (tmp_path / "a" / "perturbations.graphml").is_file()
 
 
 def test_view_command(tmp_path, net_file, capsys, monkeypatch):
