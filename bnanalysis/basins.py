@@ -37,8 +37,6 @@ from __future__ import annotations
 
 import numba as nb
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 
 from bnanalysis.dynamics import Clamping, find_cycles, orbit, successor_maps
 
@@ -259,7 +257,7 @@ def _reverse_bfs(rptr, ridx, att_states, att_off, S):
     return weak, strong
 
 
-def asynchronous_state_graph(cl: Clamping, base: np.ndarray) -> csr_matrix:
+def asynchronous_state_graph(cl: Clamping, base: np.ndarray) -> "csr_matrix":
     """The general asynchronous state graph of the free nodes under one word.
 
     Parameters
@@ -276,6 +274,8 @@ def asynchronous_state_graph(cl: Clamping, base: np.ndarray) -> csr_matrix:
     f = cl.n_free
     indptr, idx = _async_edges(np.ascontiguousarray(base, np.int64), cl.nf, cl.pos, cl.sh, cl.tab, np.int64(f))
     S = 1 << f
+    from scipy.sparse import csr_matrix  # scipy where the asynchronous graph is built, not at import
+
     return csr_matrix((np.ones(idx.size, np.int8), idx, indptr), shape=(S, S))
 
 
@@ -297,6 +297,8 @@ def asynchronous_basins(
     """
     S = 1 << cl.n_free
     g = asynchronous_state_graph(cl, base)
+    from scipy.sparse.csgraph import connected_components
+
     _, comp = connected_components(g, directed=True, connection="strong")
     src = np.repeat(np.arange(S, dtype=np.int64), np.diff(g.indptr))
     leaving = comp[src] != comp[g.indices]

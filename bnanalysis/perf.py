@@ -31,7 +31,9 @@ def bench_runners(*, ref_trials: int = 3, trials: int = 30, steps: int = 1000, r
     """Robot-steps per second of the reference runner and of the kernel (one network, one core)."""
     from sim import Coupling, TaskConfig, WorldConfig, batch_of, evaluate, kernel_network, make_trials, random_network, run_reference, simulate
 
-    c, w, task = Coupling(), WorldConfig(), TaskConfig(steps=steps)
+    from design.config import paper_clap_range
+
+    c, w, task = Coupling(), WorldConfig(), TaskConfig(steps=steps, clap_range=paper_clap_range(steps))
     net = random_network(20, 3, rng=11).with_roles(inputs=c.input_nodes, outputs=c.output_nodes)
     specs = make_trials(trials, task, 20, 5)
     batch = batch_of(specs, steps, w)
@@ -70,49 +72,108 @@ def bench_design(iterations: tuple[int, int] = (5000, 20000)) -> dict:
     }
 
 
-def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo=print) -> dict:
-    """Run every benchmark, print a table and return the figures."""
+SIZES = {
+    "full": dict(runner_steps=1000, runner_trials=30, repeat=5, mcap_steps=1_000_000, playback_steps=200_000,
+                 design=(5000, 20000), nb=dict(networks=3, n_train=30, steps=1000), landscape_large=True,
+                 view=((1, 100_000), (100, 1000)), startup_repeat=3, cold=None, startup_nodes=20),
+    "quick": dict(runner_steps=200, runner_trials=30, repeat=2, mcap_steps=100_000, playback_steps=20_000,
+                  design=(500, 2000), nb=dict(networks=1, n_train=30, steps=200), landscape_large=False,
+                  view=((1, 10_000), (10, 1000)), startup_repeat=1, cold=(), startup_nodes=20),
+    "tiny": dict(runner_steps=40, runner_trials=4, repeat=1, mcap_steps=5_000, playback_steps=2_000,
+                 design=(10, 20), nb=dict(networks=1, n_train=2, steps=40), landscape_large=False,
+                 view=((2, 50),), startup_repeat=1, cold=(("--help",),), startup_nodes=10),
+}
+"""Problem sizes of ``bnrobot bench`` (full: the targets' sizes), ``--quick`` (a smoke run) and the tests' ``tiny``."""
+
+
+def bench_view(cases=((1, 100_000), (100, 1000)), *, repeat: int = 3, tmpdir=None) -> dict:
+    """Whole-process ``bnrobot view`` of recordings of ``trials x steps`` (target: 100 x 1000 in <= 5 s)."""
+    from bnanalysis.startup import _bnrobot, _env, whole_process
+    from design.config import paper_clap_range
+    from sim import Coupling, TaskConfig, make_trials, random_network
+    from sim.recording import record_run
+
+    out = {}
+    c = Coupling()
+    net = random_network(20, 3, rng=11).with_roles(inputs=c.input_nodes, outputs=c.output_nodes)
+    with tempfile.TemporaryDirectory() as tmp:
+        for trials, steps in cases:
+            task = TaskConfig(steps=steps, clap_range=paper_clap_range(steps))
+            path, _ = record_run(net, make_trials(trials, task, 20, 0), Path(tmp) / f"v{trials}x{steps}.mcap", task=task)
+            cmd = _bnrobot("view", str(path), "--force", "-q", "--out", str(Path(tmp) / "v.rrd"))
+            got = whole_process(cmd, repeat=repeat, env=_env())
+            out[f"{trials}x{steps}"] = {"trials": trials, "steps": steps, "seconds": got["seconds"], "target_s": 5.0 if trials * steps >= 100_000 else None}
+    return out
+
+
+def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo=print, size: str | None = None) -> dict:
+    """Run every benchmark, print a table and return the figures.
+
+    ``size`` is ``'full'`` (default), ``'quick'`` (``quick=True``) or ``'tiny'`` (every path at toy sizes,
+    for the tests); see :data:`SIZES`.
+    """
     from logs.bench import measure_mcap, measure_playback
 
-    results: dict = {"machine": f"{platform.machine()} {os.cpu_count()} cpus, {platform.python_version()}", "quick": quick}
-    echo(f"bnrobot bench on {results['machine']}{' (quick)' if quick else ''}")
-    r = bench_runners(steps=200 if quick else 1000, repeat=2 if quick else 5)
+    size = size or ("quick" if quick else "full")
+    S = SIZES[size]
+    results: dict = {"machine": f"{platform.machine()} {os.cpu_count()} cpus, {platform.python_version()}", "size": size,
+                     "quick": size != "full"}
+    full = size == "full"
+    echo(f"bnrobot bench on {results['machine']}{'' if full else f' ({size})'}")
+    r = bench_runners(steps=S["runner_steps"], trials=S["runner_trials"], ref_trials=min(3, S["runner_trials"]), repeat=S["repeat"])
     results["runners"] = r
     echo(f"  reference runner   {r['reference_steps_per_s'] / 1e3:10.1f} k robot-steps/s")
     echo(f"  kernel (evaluate)  {r['kernel_steps_per_s'] / 1e6:10.2f} M robot-steps/s   (target >= 20 M)")
     echo(f"  kernel (recording) {r['kernel_recording_steps_per_s'] / 1e6:10.2f} M robot-steps/s")
     echo(f"  kernel / reference {r['kernel_over_reference']:10.0f} x             (target >= 40 x)")
     with tempfile.TemporaryDirectory() as tmp:
-        m = measure_mcap(n_steps=100_000 if quick else 1_000_000, tmpdir=tmp, repeats=1 if quick else 3)
+        m = measure_mcap(n_steps=S["mcap_steps"], tmpdir=tmp, repeats=S["repeat"] if full else 1)
     results["mcap"] = m
     echo(f"  MCAP write         {m['write_steps_per_s'] / 1e6:10.2f} M steps/s         (target >= 2 M)")
     echo(f"  MCAP read {m['n_steps'] / 1e6:.1f} M steps {m['read_seconds']:8.2f} s                 (target < 2 s for 1 M)")
     with tempfile.TemporaryDirectory() as tmp:
-        pb = measure_playback(n_steps=20_000 if quick else 200_000, tmpdir=tmp, repeats=1 if quick else 3)
+        pb = measure_playback(n_steps=S["playback_steps"], tmpdir=tmp, repeats=3 if full else 1)
     results["mcap_playback"] = pb
     echo(f"  MCAP write with Foxglove playback {pb['with_steps_per_s'] / 1e6:.2f} M steps/s, without {pb['without_steps_per_s'] / 1e6:.2f} M"
          f"  ({pb['slowdown']:.1f} x slower, {pb['with_bytes_per_step']:.0f} vs {pb['without_bytes_per_step']:.0f} B/step)")
-    d = bench_design((500, 2000) if quick else (5000, 20000))
+    d = bench_design(S["design"])
     results["design"] = d
     echo(f"  design run ({d['iterations']} it.) {d['design_seconds']:6.1f} s, shortcuts saved {100 * d['saved_fraction']:.0f}% of trial-steps"
-         + ("" if quick else "   (target <= 20 s)"))
-    echo(f"  campaign of 30 runs on 2 cores (projected) {d['campaign_projection_seconds_2_cores'] / 60:.1f} min" + ("" if quick else "   (target <= 5 min)"))
+         + ("   (target <= 20 s)" if full else ""))
+    echo(f"  campaign of 30 runs on 2 cores (projected) {d['campaign_projection_seconds_2_cores'] / 60:.1f} min" + ("   (target <= 5 min)" if full else ""))
     from bnanalysis.studies.neighbourhood import bench_neighbourhood
 
-    nb = bench_neighbourhood(repeat=2 if quick else 5, networks=1 if quick else 3, steps=200 if quick else 1000)
+    nb = bench_neighbourhood(repeat=S["repeat"], **S["nb"])
     results["neighbourhood"] = nb
     echo(f"  one-flip neighbourhood ({nb['entries']} x {nb['trials']} x {nb['steps']}) {nb['seconds']:.3f} s wall, "
          f"{nb['cpu_seconds']:.3f} s CPU   (target <= 1 s)")
-    try:
-        from bnanalysis.bench import bench_landscape
+    from bnanalysis.bench import bench_landscape
 
-        L = bench_landscape(repeat=2 if quick else 5, large=not quick)
-        results["landscape"] = L
-        for name, row in L.items():
-            secs = row.get("seconds", row.get("best_seconds"))
-            echo(f"  landscape {name:<24} {secs:8.3f} s" + (f"  peak {row['peak_bytes'] / 2**30:.2f} GiB" if row.get("peak_bytes") else ""))
-    except ImportError:
-        pass
+    L = bench_landscape(repeat=S["repeat"], large=S["landscape_large"])
+    results["landscape"] = L
+    for name, row in L.items():
+        secs = row.get("seconds", row.get("best_seconds"))
+        echo(f"  landscape {name:<24} {secs:8.3f} s" + (f"  peak {row['peak_bytes'] / 2**30:.2f} GiB" if row.get("peak_bytes") else ""))
+    v = bench_view(S["view"], repeat=S["startup_repeat"])
+    results["view"] = v
+    for name, row in v.items():
+        echo(f"  bnrobot view, {row['trials']} x {row['steps']} steps, whole process {row['seconds']:8.2f} s"
+             + (f"   (target <= {row['target_s']:.0f} s)" if row["target_s"] else ""))
+    from bnanalysis.startup import bench_startup
+
+    st = bench_startup(repeat=S["startup_repeat"], cold=S["cold"], nodes=S["startup_nodes"])
+    results["startup"] = st
+    echo("  start-up, whole process (best of the runs; ratio to the yardstick measured in the same run):")
+    for name, row in st["rows"].items():
+        if "skipped" in row:
+            echo(f"    bnrobot {name:<8} {row['seconds']:7.2f} s   ({row['skipped']})")
+        else:
+            echo(f"    bnrobot {name:<8} {row['seconds']:7.2f} s = {row['ratio']:5.2f} x {row['yardstick']} ({row['yardstick_seconds']:.2f} s)"
+                 f"   target <= {row['target']:g} x: {'met' if row['ok'] else 'NOT met'}")
+    for name, row in st["cold"].items():
+        echo(f"    cold numba cache: bnrobot {' '.join(row['argv'][:1])} {row['seconds']:7.1f} s")
     if out:
-        Path(out).write_text(json.dumps(results, indent=1, default=float))
+        from logs.atomic import atomic_write_text
+
+        atomic_write_text(Path(out), json.dumps(results, indent=1, default=float))
     return results

@@ -13,21 +13,22 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
-from bnanalysis.asynchronous import asynchronous_landscape
 from bnanalysis.attractors import synchronous_landscape
 from bnanalysis.landscape import Landscape, write_attractors_csv, write_landscape_json
 from bnanalysis.measures import derrida_curve, measures_table
-from bnanalysis.reconstruction import Reconstruction, reconstruct
-from bnanalysis.transitions import clap_transitions, transition_graph, write_transition_graphml, write_transition_json
 from logs.atomic import atomic_write
 from logs.errors import ParameterError, RecordingError
 from sim.coupling import Coupling
 from sim.network import BooleanNetwork
 from sim.network_io import load_network, network_from_dict
+
+if TYPE_CHECKING:  # networkx-based modules are imported where a graph is built (not for an autonomous network)
+    from bnanalysis.reconstruction import Reconstruction
 
 __all__ = ["Analysis", "analyze", "complete_trials", "is_mcap", "load_subject", "recording_arrays", "MCAP_MAGIC"]
 
@@ -153,6 +154,8 @@ def analyze(
     files += [out / "landscape.json", out / "attractors.csv"]
     res = Analysis(net, coupling, land, files=files, autonomous=autonomous, roleless=roleless)
     if not autonomous:
+        from bnanalysis.transitions import clap_transitions, transition_graph, write_transition_graphml, write_transition_json
+
         res.graph = transition_graph(land)
         write_transition_graphml(res.graph, out / "transitions.graphml")
         write_transition_json(res.graph, out / "transitions.json")
@@ -164,9 +167,13 @@ def analyze(
     _csv(res.measures, out / "measures.csv", files)
     _csv(derrida_curve(net, None, inputs=(), word=None, rng=seed), out / "derrida.csv", files)  # autonomous network
     if asynchronous:
+        from bnanalysis.asynchronous import asynchronous_landscape
+
         aland = asynchronous_landscape(net, coupling) if not autonomous else asynchronous_landscape(net, None, inputs=(), words=None)
         _csv(aland.table(), out / "async_attractors.csv", files)
     if run is not None and coupling is not None and not autonomous:
+        from bnanalysis.reconstruction import reconstruct
+
         states, words, init = recording_arrays(run, coupling)
         rec = reconstruct(net, coupling, states, words, landscape=land, initial_state=init)
         res.reconstruction = rec

@@ -24,7 +24,6 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy import stats
 
 from logs.errors import ParameterError
 
@@ -100,6 +99,8 @@ def proportion_interval(k: int, n: int, confidence: float = 0.95, interval: str 
         raise ParameterError(f"The 'k' parameter must be an int in [0, {n}]; got {k!r}.")
     if not 0.0 < float(confidence) < 1.0:
         raise ParameterError(f"The 'confidence' parameter must be in (0, 1); got {confidence!r}.")
+    from scipy import stats  # scipy.stats costs a second to import: only where an interval is computed
+
     ci = stats.binomtest(int(k), int(n)).proportion_ci(confidence_level=float(confidence), method=_SCIPY_METHOD[interval])
     return max(0.0, float(ci.low)), min(1.0, float(ci.high))
 

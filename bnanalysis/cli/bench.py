@@ -11,14 +11,23 @@ __all__ = ["register", "cmd_bench"]
 
 def register(sub) -> None:
     """Add ``bench`` to the subcommands."""
-    b = options.command(sub, "bench", help="measure the speed targets (see docs/performance.md)")
-    b.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
-    b.add_argument("--out", type=Path, help="also write the figures as JSON here")
-    b.set_defaults(func=cmd_bench)
+    b = options.command(sub, "bench", help="measure the speed targets and start-up times (see docs/performance.md)",
+                        description="Every speed target of the toolkit, each beside its yardstick measured in the same run "
+                        "(the reference runner, 'python -c \"import numpy\"', BoolNet's Rscript, ...).")
+    size = b.add_mutually_exclusive_group()
+    size.add_argument("--quick", dest="size", action="store_const", const="quick", help="smaller sizes (a smoke run of a few minutes)")
+    size.add_argument("--size", choices=["full", "quick", "tiny"], default="full",
+                      help="problem sizes: full (the targets'), quick, or tiny (every path at toy sizes; default full)")
+    options.add_out(b, None, help="also write the figures as JSON to this file")
+    options.add_force(b, "an existing --out file")
+    b.set_defaults(func=cmd_bench, compiles=True)
 
 
 def cmd_bench(args) -> int:
+    from bnanalysis.cli.record import check_out_file
     from bnanalysis.perf import run_bench
 
-    run_bench(quick=args.quick, out=args.out)
+    if args.out is not None:
+        check_out_file(Path(args.out), args.force)
+    run_bench(size=args.size or "full", out=args.out, echo=lambda text: options.say(args, text))
     return 0
