@@ -20,10 +20,13 @@ File layout
 from __future__ import annotations
 
 import contextlib
+import io
 import json
 import logging
 import os
+import struct
 import warnings
+import zlib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib import metadata as _metadata
@@ -32,10 +35,9 @@ from types import TracebackType
 from typing import Any, BinaryIO, NamedTuple
 
 import numpy as np
-from mcap.exceptions import EndOfFile, RecordLengthLimitExceeded
+from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Footer, Header, Message, MessageIndex, Metadata, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 
 from logs.atomic import fsync_dir, check_writable, partial_path
@@ -677,22 +679,29 @@ class LogFile:
             raise RecordingError(f"A message of channel {topic!r} of '{self.path}' is not valid JSON: {exc}.") from None
 
 
-class _StrictStream:
-    """A file wrapper whose ``read`` raises ``EOFError`` on a short read (a record cut by truncation)."""
+_MESSAGE_TIMES = struct.Struct("<IQQ")
+"""sequence, log_time, publish_time of a Message record (after its 2-byte channel id)."""
+_SKIPPED = frozenset({Opcode.MESSAGE_INDEX, Opcode.CHUNK_INDEX, Opcode.ATTACHMENT, Opcode.ATTACHMENT_INDEX, Opcode.STATISTICS,
+                      Opcode.METADATA_INDEX, Opcode.SUMMARY_OFFSET, Opcode.DATA_END})
 
-    __slots__ = ("_f",)
 
-    def __init__(self, f: BinaryIO) -> None:
-        self._f = f
+def _chunk_bytes(chunk: Chunk) -> bytes:
+    """The uncompressed records of a chunk, its CRC checked."""
+    if chunk.compression == "lz4":
+        import lz4.frame
 
-    def read(self, n: int = -1) -> bytes:
-        data = self._f.read(n)
-        if n is not None and n >= 0 and len(data) < n:
-            raise EOFError(f"the file ends {n - len(data)} bytes into a record")
-        return data
+        data = lz4.frame.decompress(chunk.data)
+    elif chunk.compression == "zstd":
+        import zstandard
 
-    def tell(self) -> int:
-        return self._f.tell()
+        data = zstandard.decompress(chunk.data, chunk.uncompressed_size)
+    elif chunk.compression == "":
+        data = bytes(chunk.data)
+    else:
+        raise ValueError(f"unknown chunk compression {chunk.compression!r}")
+    if chunk.uncompressed_crc != 0 and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise ValueError("the chunk's CRC does not match its data")
+    return data
 
 
 def read_log(
@@ -750,13 +759,12 @@ def read_log(
         size = os.fstat(f.fileno()).st_size
         if f.read(len(_MAGIC)) != _MAGIC:
             raise RecordingError(f"The file '{p}' is not an MCAP file (it does not start with the MCAP magic bytes).")
-        f.seek(0)
-        stream = _StrictStream(f)
-        reader = StreamReader(stream, emit_chunks=True, record_size_limit=size)  # type: ignore[arg-type]
+        f.seek(len(_MAGIC))
         schemas: dict[int, Schema] = {}
         channels: dict[int, ChannelInfo] = {}
         by_topic: dict[str, ChannelInfo] = {}
         messages: dict[str, list[RawMessage]] = {}
+        wanted: dict[int, list[RawMessage] | None] = {}  # channel id -> its message list, None: not kept
         meta: dict[str, dict[str, str]] = {}
         header: Header | None = None
         footer = False
@@ -764,13 +772,7 @@ def read_log(
         n_chunks = 0
 
         def take(rec: Any) -> None:
-            if isinstance(rec, Message):
-                ch = channels.get(rec.channel_id)
-                if ch is not None and (keep is None or ch.topic in keep):
-                    messages.setdefault(ch.topic, []).append(
-                        RawMessage(rec.log_time, rec.publish_time, rec.sequence, rec.data)
-                    )
-            elif isinstance(rec, Schema):
+            if isinstance(rec, Schema):
                 schemas[rec.id] = rec
             elif isinstance(rec, Channel):
                 sc = schemas.get(rec.schema_id)
@@ -785,44 +787,166 @@ def read_log(
                 )
                 channels[rec.id] = info
                 by_topic.setdefault(rec.topic, info)
+                wanted.pop(rec.id, None)
 
-        records = reader.records
+        def message(cid: int, data, b: int, e: int) -> None:
+            try:
+                dest = wanted[cid]
+            except KeyError:
+                ch = channels.get(cid)
+                dest = messages.setdefault(ch.topic, []) if ch is not None and (keep is None or ch.topic in keep) else None
+                if ch is not None:
+                    wanted[cid] = dest
+            if dest is not None:
+                seq, log_time, publish_time = _MESSAGE_TIMES.unpack_from(data, b + 2)
+                dest.append(RawMessage(log_time, publish_time, seq, bytes(data[b + 22 : e])))
+
+        pending: tuple[int, Chunk, dict[int, np.ndarray]] | None = None  # a chunk and its message indexes so far
+
+        # a complete file lists every schema and channel in its summary: read them first, so that each chunk's
+        # kept messages are reached through its message indexes (the others are never touched)
+        if size >= 2 * len(_MAGIC) + 29:
+            f.seek(size - len(_MAGIC) - 29)
+            tail = f.read(29 + len(_MAGIC))
+            if tail[-len(_MAGIC):] == _MAGIC and tail[0] == Opcode.FOOTER:
+                summary_start = int.from_bytes(tail[9:17], "little")
+                if len(_MAGIC) < summary_start < size:
+                    f.seek(summary_start)
+                    try:
+                        while f.tell() < size - len(_MAGIC) - 29:
+                            rh = f.read(9)
+                            op, ln = rh[0], int.from_bytes(rh[1:9], "little")
+                            rb = f.read(ln)
+                            if op == Opcode.SCHEMA:
+                                take(Schema.read(ReadDataStream(io.BytesIO(rb))))
+                            elif op == Opcode.CHANNEL:
+                                take(Channel.read(ReadDataStream(io.BytesIO(rb))))
+                    except Exception:  # a damaged summary: the chunks are scanned instead
+                        pass
+            f.seek(len(_MAGIC))
+
+        def scan(data: bytes) -> None:
+            n, i = len(data), 0
+            while i < n:  # the chunk's records: messages of unwanted channels are skipped unparsed
+                op, ln = data[i], int.from_bytes(data[i + 1 : i + 9], "little")
+                b, e = i + 9, i + 9 + ln
+                if e > n:
+                    raise ValueError(f"a record of the chunk runs past its end ({e} > {n})")
+                if op == Opcode.MESSAGE:
+                    message(data[b] | (data[b + 1] << 8), data, b, e)
+                elif op == Opcode.SCHEMA:
+                    take(Schema.read(ReadDataStream(io.BytesIO(data[b:e]))))
+                elif op == Opcode.CHANNEL:
+                    take(Channel.read(ReadDataStream(io.BytesIO(data[b:e]))))
+                i = e
+
+        def flush() -> None:
+            nonlocal pending, n_chunks
+            if pending is None:
+                return
+            at, chunk, index = pending
+            pending = None
+            try:
+                if index and all(cid in channels for cid in index):
+                    for cid in index:
+                        if cid not in wanted:
+                            ch = channels[cid]
+                            wanted[cid] = messages.setdefault(ch.topic, []) if keep is None or ch.topic in keep else None
+                    if all(wanted[cid] is None for cid in index):  # nothing kept in this chunk: not even decompressed
+                        n_chunks += 1
+                        return
+                data = _chunk_bytes(chunk)
+                if index and all(cid in channels for cid in index):
+                    # every channel is known: jump to the kept channels' messages, skip the rest unread
+                    n = len(data)
+                    for cid, offs in index.items():
+                        if cid not in wanted:
+                            ch = channels[cid]
+                            wanted[cid] = messages.setdefault(ch.topic, []) if keep is None or ch.topic in keep else None
+                        if wanted[cid] is None:
+                            continue
+                        for o in np.sort(offs).tolist():
+                            if o + 9 > n or data[o] != Opcode.MESSAGE:
+                                raise ValueError(f"the message index points outside the chunk's messages (offset {o})")
+                            e = o + 9 + int.from_bytes(data[o + 1 : o + 9], "little")
+                            if e > n:
+                                raise ValueError(f"a record of the chunk runs past its end ({e} > {n})")
+                            message(cid, data, o + 9, e)
+                else:
+                    scan(data)
+            except Exception as exc:
+                raise type(exc)(str(exc), at) from None
+            n_chunks += 1
+
         while True:
             offset = f.tell()
-            try:
-                rec = next(records)
-            except StopIteration:
+            head = f.read(9)
+            if not head:
                 break
+            if len(head) < 9:
+                problem = f"the file ends inside a record at byte {offset} of {size}"
+                break
+            opcode, length = head[0], int.from_bytes(head[1:9], "little")
+            if length > size - offset - 9:
+                if header is None:
+                    raise RecordingError(f"The file '{p}' is not a readable MCAP file: a record runs past the end of the file.")
+                problem = f"the file ends inside a record at byte {offset} of {size}"
+                break
+            if opcode == Opcode.MESSAGE_INDEX and pending is not None:
+                body = f.read(length)
+                if len(body) == length and length >= 6:
+                    cid = body[0] | (body[1] << 8)
+                    count = int.from_bytes(body[2:6], "little") // 16
+                    pending[2][cid] = np.frombuffer(body, "<u8", count=2 * count, offset=6)[1::2]
+                continue
+            if opcode in _SKIPPED:  # chunk indexes, statistics, ...: not needed to read the data
+                f.seek(length, os.SEEK_CUR)
+                continue
+            try:
+                flush()  # a chunk is read once its message indexes (the records after it) are known
+            except Exception as exc:
+                problem = f"the chunk at byte {exc.args[-1]} is damaged ({type(exc).__name__}: {exc.args[0]})"
+                break
+            body = f.read(length)
+            try:
+                if opcode == Opcode.CHUNK:
+                    pending = (offset, Chunk.read(ReadDataStream(io.BytesIO(body))), {})
+                    continue
+                stream = ReadDataStream(io.BytesIO(body))
+                if opcode == Opcode.HEADER:
+                    header = Header.read(stream)
+                    if header.profile != PROFILE:
+                        raise RecordingError(
+                            f"The file '{p}' is an MCAP file but not a bnrobotics log "
+                            f"(profile {header.profile!r}, written by {header.library!r})."
+                        )
+                elif header is None:
+                    raise RecordingError(f"The file '{p}' is not a readable MCAP file (no header record).")
+                elif opcode == Opcode.METADATA:
+                    rec = Metadata.read(stream)
+                    meta[rec.name] = dict(rec.metadata)
+                elif opcode == Opcode.FOOTER:
+                    footer = True
+                    if f.read(len(_MAGIC)) != _MAGIC:
+                        problem = f"the file ends inside the closing magic bytes (at byte {size})"
+                    break
+                elif opcode == Opcode.MESSAGE:
+                    message(body[0] | (body[1] << 8), body, 0, len(body))
+                elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+                    take((Schema if opcode == Opcode.SCHEMA else Channel).read(stream))
+            except RecordingError:
+                raise
             except Exception as exc:  # any failure to parse bytes means a cut or damaged file
                 if header is None:
                     raise RecordingError(f"The file '{p}' is not a readable MCAP file: {exc}.") from None
-                if isinstance(exc, (EOFError, EndOfFile, RecordLengthLimitExceeded)):
-                    problem = f"the file ends inside a record at byte {offset} of {size}"
-                else:
-                    problem = f"the file is damaged at byte {offset} of {size} ({type(exc).__name__}: {exc})"
+                what = "chunk" if opcode == Opcode.CHUNK else "record"
+                problem = f"the {what} at byte {offset} is damaged ({type(exc).__name__}: {exc})"
                 break
-            if isinstance(rec, Header):
-                header = rec
-                if rec.profile != PROFILE:
-                    raise RecordingError(
-                        f"The file '{p}' is an MCAP file but not a bnrobotics log "
-                        f"(profile {rec.profile!r}, written by {rec.library!r})."
-                    )
-            elif isinstance(rec, Chunk):
-                try:
-                    inner = breakup_chunk(rec, validate_crc=True)
-                except Exception as exc:
-                    problem = f"the chunk at byte {offset} is damaged ({type(exc).__name__}: {exc})"
-                    break
-                n_chunks += 1
-                for r in inner:
-                    take(r)
-            elif isinstance(rec, Metadata):
-                meta[rec.name] = dict(rec.metadata)
-            elif isinstance(rec, Footer):
-                footer = True
-            else:
-                take(rec)
+        if pending is not None:  # the last chunk (its indexes cut, or no record after it)
+            try:
+                flush()
+            except Exception as exc:
+                problem = problem or f"the chunk at byte {exc.args[-1]} is damaged ({type(exc).__name__}: {exc.args[0]})"
         if header is None:  # pragma: no cover - the magic was there but no header followed
             raise RecordingError(f"The file '{p}' is not a readable MCAP file (no header record).")
         if problem is None and not footer:
