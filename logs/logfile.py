@@ -23,19 +23,21 @@ import contextlib
 import json
 import logging
 import os
+import struct
 import warnings
+import zlib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib import metadata as _metadata
 from pathlib import Path
 from types import TracebackType
-from typing import Any, BinaryIO, NamedTuple
+from io import BytesIO
+from typing import Any, NamedTuple
 
 import numpy as np
-from mcap.exceptions import EndOfFile, RecordLengthLimitExceeded
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Footer, Header, Message, MessageIndex, Metadata, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.data_stream import ReadDataStream
 from mcap.writer import CompressionType, Writer
 
 from logs.atomic import fsync_dir, check_writable, partial_path
@@ -677,22 +679,59 @@ class LogFile:
             raise RecordingError(f"A message of channel {topic!r} of '{self.path}' is not valid JSON: {exc}.") from None
 
 
-class _StrictStream:
-    """A file wrapper whose ``read`` raises ``EOFError`` on a short read (a record cut by truncation)."""
+_RECORD_HEAD = struct.Struct("<BQ")
+_U16 = struct.Struct("<H")
+_MESSAGE_TIMES = struct.Struct("<IQQ")
+_HEADER, _FOOTER, _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _METADATA = (
+    int(Opcode.HEADER), int(Opcode.FOOTER), int(Opcode.SCHEMA), int(Opcode.CHANNEL), int(Opcode.MESSAGE),
+    int(Opcode.CHUNK), int(Opcode.METADATA),
+)  # fmt: skip
 
-    __slots__ = ("_f",)
 
-    def __init__(self, f: BinaryIO) -> None:
-        self._f = f
+def _chunk_data(chunk: Chunk) -> bytes:
+    """The decompressed, CRC-checked records of a chunk."""
+    if chunk.compression == "zstd":
+        import zstandard
 
-    def read(self, n: int = -1) -> bytes:
-        data = self._f.read(n)
-        if n is not None and n >= 0 and len(data) < n:
-            raise EOFError(f"the file ends {n - len(data)} bytes into a record")
-        return data
+        data = zstandard.decompress(chunk.data, chunk.uncompressed_size)
+    elif chunk.compression == "lz4":
+        import lz4.frame
 
-    def tell(self) -> int:
-        return self._f.tell()
+        data = lz4.frame.decompress(chunk.data)
+    elif chunk.compression == "":
+        data = chunk.data
+    else:
+        raise ValueError(f"unknown chunk compression {chunk.compression!r}")
+    if chunk.uncompressed_crc != 0 and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise ValueError(f"the CRC of its {len(data)} bytes is wrong")
+    return data
+
+
+def _scan_chunk(data: bytes, wanted: set[int], on_message: Any, on_other: Any) -> None:
+    """Call ``on_message(body)`` for every message of a ``wanted`` channel and ``on_other(opcode, body)``
+    for every other non-message record of the chunk's records ``data``; skip the other messages unparsed.
+
+    mcap's ``breakup_chunk`` builds a record object for every message; the per-step playback
+    channels put millions of messages in a recording that our reader mostly skips.
+    """
+    view = memoryview(data)
+    pos, n = 0, len(data)
+    head = _RECORD_HEAD.unpack_from
+    u16 = _U16.unpack_from
+    message = _MESSAGE
+    while pos < n:
+        if pos + 9 > n:
+            raise ValueError(f"a record header is cut at byte {pos} of {n}")
+        opcode, length = head(data, pos)
+        end = pos + 9 + length
+        if end > n:
+            raise ValueError(f"a record of {length} bytes runs past the end at byte {pos} of {n}")
+        if opcode == message:
+            if u16(data, pos + 9)[0] in wanted:
+                on_message(view[pos + 9 : end])
+        else:
+            on_other(opcode, view[pos + 9 : end])
+        pos = end
 
 
 def read_log(
@@ -750,9 +789,6 @@ def read_log(
         size = os.fstat(f.fileno()).st_size
         if f.read(len(_MAGIC)) != _MAGIC:
             raise RecordingError(f"The file '{p}' is not an MCAP file (it does not start with the MCAP magic bytes).")
-        f.seek(0)
-        stream = _StrictStream(f)
-        reader = StreamReader(stream, emit_chunks=True, record_size_limit=size)  # type: ignore[arg-type]
         schemas: dict[int, Schema] = {}
         channels: dict[int, ChannelInfo] = {}
         by_topic: dict[str, ChannelInfo] = {}
@@ -762,17 +798,14 @@ def read_log(
         footer = False
         problem: str | None = None
         n_chunks = 0
+        wanted: set[int] = set()  # ids of the channels whose messages are kept
 
-        def take(rec: Any) -> None:
-            if isinstance(rec, Message):
-                ch = channels.get(rec.channel_id)
-                if ch is not None and (keep is None or ch.topic in keep):
-                    messages.setdefault(ch.topic, []).append(
-                        RawMessage(rec.log_time, rec.publish_time, rec.sequence, rec.data)
-                    )
-            elif isinstance(rec, Schema):
-                schemas[rec.id] = rec
-            elif isinstance(rec, Channel):
+        def take(opcode: int, body: bytes | memoryview) -> None:
+            if opcode == _SCHEMA:
+                sc = Schema.read(ReadDataStream(BytesIO(body)))
+                schemas[sc.id] = sc
+            elif opcode == _CHANNEL:
+                rec = Channel.read(ReadDataStream(BytesIO(body)))
                 sc = schemas.get(rec.schema_id)
                 info = ChannelInfo(
                     rec.id,
@@ -785,44 +818,72 @@ def read_log(
                 )
                 channels[rec.id] = info
                 by_topic.setdefault(rec.topic, info)
+                if keep is None or rec.topic in keep:
+                    wanted.add(rec.id)
 
-        records = reader.records
+        def take_message(body: bytes | memoryview) -> None:
+            (cid,) = _U16.unpack_from(body, 0)
+            if cid in wanted:
+                seq, log_time, publish_time = _MESSAGE_TIMES.unpack_from(body, 2)
+                messages.setdefault(channels[cid].topic, []).append(RawMessage(log_time, publish_time, seq, bytes(body[22:])))
+
+        f.seek(len(_MAGIC))
         while True:
             offset = f.tell()
             try:
-                rec = next(records)
-            except StopIteration:
-                break
-            except Exception as exc:  # any failure to parse bytes means a cut or damaged file
+                head = f.read(9)
+                if not head and header is not None:
+                    break  # cut between records: no footer (said below)
+                if len(head) < 9:
+                    raise EOFError("the file ends inside a record")
+                opcode, length = _RECORD_HEAD.unpack(head)
+                if length > size - offset - 9:
+                    raise EOFError("the file ends inside a record")
+                body = f.read(length)
+                if header is None and opcode != _HEADER:
+                    raise ValueError(f"the first record has opcode {opcode}, not a header")
+                if opcode == _HEADER:
+                    header = Header.read(ReadDataStream(BytesIO(body)))
+                    if header.profile != PROFILE:
+                        raise RecordingError(
+                            f"The file '{p}' is an MCAP file but not a bnrobotics log "
+                            f"(profile {header.profile!r}, written by {header.library!r})."
+                        )
+                elif opcode == _CHUNK:
+                    before = {t: len(v) for t, v in messages.items()}  # a damaged chunk adds no message
+                    try:
+                        data = _chunk_data(Chunk.read(ReadDataStream(BytesIO(body))))
+                        _scan_chunk(data, wanted, take_message, take)
+                    except Exception as exc:
+                        for t in list(messages):
+                            del messages[t][before.get(t, 0) :]
+                        problem = f"the chunk at byte {offset} is damaged ({type(exc).__name__}: {exc})"
+                        break
+                    n_chunks += 1
+                elif opcode == _MESSAGE:
+                    take_message(memoryview(body))
+                elif opcode == _METADATA:
+                    rec = Metadata.read(ReadDataStream(BytesIO(body)))
+                    meta[rec.name] = dict(rec.metadata)
+                elif opcode == _FOOTER:
+                    if f.read(len(_MAGIC)) != _MAGIC:
+                        raise EOFError("the file ends inside its closing magic bytes")
+                    footer = True
+                    break
+                else:
+                    take(opcode, body)  # schemas and channels outside chunks; indexes and summaries are skipped
+            except RecordingError:
+                raise
+            except EOFError as exc:  # the file is cut
                 if header is None:
                     raise RecordingError(f"The file '{p}' is not a readable MCAP file: {exc}.") from None
-                if isinstance(exc, (EOFError, EndOfFile, RecordLengthLimitExceeded)):
-                    problem = f"the file ends inside a record at byte {offset} of {size}"
-                else:
-                    problem = f"the file is damaged at byte {offset} of {size} ({type(exc).__name__}: {exc})"
+                problem = f"{exc} at byte {offset} of {size}"
                 break
-            if isinstance(rec, Header):
-                header = rec
-                if rec.profile != PROFILE:
-                    raise RecordingError(
-                        f"The file '{p}' is an MCAP file but not a bnrobotics log "
-                        f"(profile {rec.profile!r}, written by {rec.library!r})."
-                    )
-            elif isinstance(rec, Chunk):
-                try:
-                    inner = breakup_chunk(rec, validate_crc=True)
-                except Exception as exc:
-                    problem = f"the chunk at byte {offset} is damaged ({type(exc).__name__}: {exc})"
-                    break
-                n_chunks += 1
-                for r in inner:
-                    take(r)
-            elif isinstance(rec, Metadata):
-                meta[rec.name] = dict(rec.metadata)
-            elif isinstance(rec, Footer):
-                footer = True
-            else:
-                take(rec)
+            except Exception as exc:  # any other failure to parse bytes means a damaged file
+                if header is None:
+                    raise RecordingError(f"The file '{p}' is not a readable MCAP file: {exc}.") from None
+                problem = f"the file is damaged at byte {offset} of {size} ({type(exc).__name__}: {exc})"
+                break
         if header is None:  # pragma: no cover - the magic was there but no header followed
             raise RecordingError(f"The file '{p}' is not a readable MCAP file (no header record).")
         if problem is None and not footer:

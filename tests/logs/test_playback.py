@@ -331,3 +331,36 @@ def test_the_shipped_foxglove_layout_names_topics_and_fields_of_a_recording(tmp_
         for key in fields.split("."):
             value = value[key]
         assert isinstance(value, int)
+
+
+def test_our_reader_skips_playback_messages_and_still_reads_cut_files(tmp_path, steps_factory, network):
+    from logs.errors import TruncatedRecordingWarning
+    from logs.logfile import read_log
+
+    rows, _ = steps_factory(3, 200, 20, seed=4)
+    path = tmp_path / "run.mcap"
+    with RunWriter(path, meta={"seed": 1}, network=network, block_size=50, chunk_size=8000, playback=True) as w:
+        w.write_steps(rows)
+    log = read_log(path)  # every channel and message, by our own chunk scanner
+    assert len(log.messages("/trial/2/state")) == 200 and len(log.messages("/trial/0/pose")) == 200
+    with open(path, "rb") as f:
+        n_mcap = sum(1 for _ in make_reader(f).iter_messages(log_time_order=False))
+    assert sum(len(log.messages(t)) for t in log.topics) == n_mcap
+    assert [json.loads(m.data)["step"] for m in log.messages("/trial/1/state")] == list(range(1, 201))
+    data = path.read_bytes()
+    rng = np.random.default_rng(0)
+    for cut in sorted(rng.integers(2000, len(data) - 1, 8).tolist()):
+        (tmp_path / "cut.mcap").write_bytes(data[:cut])
+        with pytest.warns(TruncatedRecordingWarning, match=r"incomplete: .*complete chunks"):
+            run = read_run(tmp_path / "cut.mcap")
+        n = len(run.table)
+        assert n % 50 == 0 and np.array_equal(run.table, rows[:n])
+    with open(path, "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    middle = chunks[len(chunks) // 2]
+    bad = bytearray(data)
+    bad[middle.chunk_start_offset + middle.chunk_length // 2] ^= 0xFF  # inside a chunk's compressed records
+    (tmp_path / "bad.mcap").write_bytes(bytes(bad))
+    with pytest.warns(TruncatedRecordingWarning, match="damaged"):
+        run = read_run(tmp_path / "bad.mcap")
+    assert 0 < len(run.table) < len(rows) and np.array_equal(run.table, rows[: len(run.table)])
