@@ -91,7 +91,8 @@ def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo
         pb = measure_playback(n_steps=20_000 if quick else 200_000, tmpdir=tmp, repeats=1 if quick else 3)
     results["mcap_playback"] = pb
     echo(f"  MCAP write with Foxglove playback {pb['with_steps_per_s'] / 1e6:.2f} M steps/s, without {pb['without_steps_per_s'] / 1e6:.2f} M"
-         f"  ({pb['slowdown']:.1f} x slower, {pb['with_bytes_per_step']:.0f} vs {pb['without_bytes_per_step']:.0f} B/step)")
+         f"  ({pb['slowdown']:.1f} x slower, {pb['with_bytes_per_step']:.0f} vs {pb['without_bytes_per_step']:.0f} B/step; "
+         f"read {pb['with_read_seconds']:.2f} vs {pb['without_read_seconds']:.2f} s)")
     d = bench_design((500, 2000) if quick else (5000, 20000))
     results["design"] = d
     echo(f"  design run ({d['iterations']} it.) {d['design_seconds']:6.1f} s, shortcuts saved {100 * d['saved_fraction']:.0f}% of trial-steps"

@@ -155,13 +155,15 @@ def measure_playback(
     -------
     dict
         ``with_steps_per_s``, ``without_steps_per_s``, ``slowdown`` (without / with),
-        ``with_bytes_per_step``, ``without_bytes_per_step``, ``n_steps``.
+        ``with_bytes_per_step``, ``without_bytes_per_step``, ``with_read_seconds`` and
+        ``without_read_seconds`` (:func:`~logs.run.read_run` plus ``run.steps``), ``n_steps``.
     """
     if n_steps < 1 or repeats < 1:
         raise ParameterError(f"The 'n_steps' and 'repeats' parameters must be positive; got {n_steps}, {repeats}.")
     rows = synthetic_steps(n_steps, n_nodes)
     blocks = [rows[i : i + 1000] for i in range(0, n_steps, 1000)]
     best = {True: float("inf"), False: float("inf")}
+    read = {True: float("inf"), False: float("inf")}
     size = {True: 0, False: 0}
     with tempfile.TemporaryDirectory(dir=tmpdir) as d:
         for _ in range(repeats):
@@ -174,6 +176,9 @@ def measure_playback(
                         w.write_steps(b)
                 best[playback] = min(best[playback], time.perf_counter() - t)
                 size[playback] = path.stat().st_size
+                t = time.perf_counter()
+                _ = read_run(path).steps
+                read[playback] = min(read[playback], time.perf_counter() - t)
     return {
         "n_steps": float(n_steps),
         "with_steps_per_s": n_steps / best[True],
@@ -181,4 +186,6 @@ def measure_playback(
         "slowdown": best[True] / best[False],
         "with_bytes_per_step": size[True] / n_steps,
         "without_bytes_per_step": size[False] / n_steps,
+        "with_read_seconds": read[True],
+        "without_read_seconds": read[False],
     }

@@ -30,4 +30,5 @@ def test_measure_playback_small(tmp_path):
     assert r["with_steps_per_s"] > 0 and r["without_steps_per_s"] > 0
     assert r["slowdown"] == pytest.approx(r["without_steps_per_s"] / r["with_steps_per_s"], rel=1e-12)
     assert r["with_bytes_per_step"] > r["without_bytes_per_step"]  # the playback messages are in the file
+    assert r["with_read_seconds"] > 0 and r["without_read_seconds"] > 0
     assert list(tmp_path.iterdir()) == []
