@@ -37,7 +37,7 @@ from logs.errors import ParameterError
 
 __all__ = [
     "defaults", "command", "add_seed", "add_out", "add_force", "add_quiet", "add_world", "world_config",
-    "coupling_config", "add_design", "design_config", "add_sets", "add_dask", "progress", "Progress", "say", "warn",
+    "coupling_config", "add_update", "update_config", "add_design", "design_config", "add_sets", "add_dask", "progress", "Progress", "say", "warn",
 ]  # fmt: skip
 
 
@@ -160,6 +160,29 @@ def coupling_config(args):
     return Coupling(light_code=args.light_code)
 
 
+# ----------------------------------------------------------------------------- update scheme
+UPDATE_HELP = ("the network's update scheme in the robot loop: synchronous (default, the paper's), random-order, "
+               "random-node, count:M (M random node updates per step) or noisy:P (each update flipped with "
+               "probability P); +flip:P adds update noise to any mode (sim.update)")
+
+
+def add_update(p) -> None:
+    """``--update SCHEME``: the update scheme of :mod:`sim.update` (default: synchronous, or the config's)."""
+    p.add_argument("--update", metavar="SCHEME", help=UPDATE_HELP)
+
+
+def update_config(args):
+    """The :class:`sim.update.UpdateScheme` of ``--update`` (synchronous when not given)."""
+    from sim.update import UpdateScheme
+
+    if getattr(args, "update", None) is None:
+        return UpdateScheme()
+    try:
+        return UpdateScheme.parse(args.update)
+    except ParameterError as exc:
+        raise _cli_error(exc, {"update": "--update", "flip": "--update", "updates": "--update"}) from None
+
+
 # ----------------------------------------------------------------------------- design
 def add_design(p) -> None:
     """The design options (defaults of :class:`design.config.DesignConfig` and its paper schedule)."""
@@ -179,6 +202,7 @@ def add_design(p) -> None:
     g.add_argument("--method", choices=["descent", "restarts", "annealing", "ils"], help=f"search method (default {d['method']}, the paper's)")
     g.add_argument("--move", choices=["flip", "flip+rewire"], help=f"move set (default {d['move']})")
     g.add_argument("--no-shortcuts", action="store_true", help="simulate every candidate in full (same result, slower)")
+    add_update(g)
     add_world(p)
 
 
@@ -208,6 +232,8 @@ def design_config(args):
                 changes[name] = getattr(args, opt)
         if args.no_shortcuts:
             changes["shortcuts"] = False
+        if getattr(args, "update", None) is not None:
+            changes["update"] = update_config(args)
         changes["world"] = world_config(args)
         changes["coupling"] = coupling_config(args)
         return cfg.replace(**changes)
@@ -325,3 +351,66 @@ def say(args, *parts, **kwargs) -> None:
 def warn(args, text: str) -> None:
     """Print one warning line on stderr (also with ``--quiet``)."""
     print(f"bnrobot {getattr(args, 'command', '')}: warning: {text}", file=sys.stderr)
+
+
+# ----------------------------------------------------------------------------- numba compilation note
+class _CompileNote:
+    """Says once, on stderr, what numba compiles on a cold cache and how long it took.
+
+    A listener on numba's ``numba:compile`` events, which fire only when a function is compiled (a
+    function loaded from the cache fires none): the first compilation prints one line naming it, the
+    end of the command one line with the count and the time.  Installed by :func:`main` for the
+    commands registered with ``set_defaults(compiles=True)``.
+    """
+
+    def __init__(self, args) -> None:
+        self.args = args
+        self.depth = 0
+        self.t0: float | None = None
+        self.seconds = 0.0
+        self.names: list[str] = []
+
+    def __enter__(self):
+        from numba.core import event
+
+        note = self
+
+        class Listener(event.Listener):
+            def on_start(self, ev):
+                if note.depth == 0:
+                    note.t0 = time.perf_counter()
+                    name = _dispatcher_name(ev.data.get("dispatcher"))
+                    if not note.names:
+                        say(note.args, f"bnrobot {note.args.command}: compiling {name} with numba (first run on this cache, "
+                                       "once for every command) ...", file=sys.stderr, flush=True)
+                    note.names.append(name)
+                note.depth += 1
+
+            def on_end(self, ev):
+                note.depth -= 1
+                if note.depth == 0 and note.t0 is not None:
+                    note.seconds += time.perf_counter() - note.t0
+
+        self._ctx = event.install_listener("numba:compile", Listener())
+        self._ctx.__enter__()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._ctx.__exit__(*exc)
+        if self.names:
+            from numba.core import config
+
+            where = config.CACHE_DIR or "the __pycache__ folders beside the sources"
+            say(self.args, f"bnrobot {self.args.command}: numba compiled {len(self.names)} function"
+                           f"{'s' if len(self.names) != 1 else ''} in {self.seconds:.1f} s, cached in {where}",
+                file=sys.stderr)
+
+
+def _dispatcher_name(disp) -> str:
+    fn = getattr(disp, "py_func", None)
+    return f"{fn.__module__}.{fn.__qualname__}" if fn is not None else "a function"
+
+
+def compile_note(args) -> _CompileNote:
+    """The context of a command that may compile numba kernels (see :class:`_CompileNote`)."""
+    return _CompileNote(args)
