@@ -158,7 +158,13 @@ class EpuckEnv(gymnasium.Env):
             raise ParameterError("The environment must be reset() before step().")
         if self.t > self.task.steps:
             raise ParameterError(f"The trial is over (T = {self.task.steps} steps); call reset().")
-        left, right = (int(a) for a in np.asarray(action).reshape(-1)[:2])
+        if isinstance(action, (tuple, list)) and len(action) == 2:
+            left, right = int(action[0]), int(action[1])
+        else:
+            a = np.asarray(action)
+            if a.shape != (2,):
+                raise ParameterError(f"The 'action' parameter must be two wheel commands (left, right); got shape {a.shape}.")
+            left, right = int(a[0]), int(a[1])
         w = self.world
         v_left = w.speed * self.factor[self.t - 1, 0] if left else 0.0
         v_right = w.speed * self.factor[self.t - 1, 1] if right else 0.0

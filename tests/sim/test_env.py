@@ -190,3 +190,14 @@ def test_bad_reset_option_and_constructor_values():
         EpuckEnv(n_nodes=0)
     with pytest.raises(ParameterError, match=r"The 'render_mode' parameter must be None"):
         EpuckEnv(render_mode="human")
+
+
+def test_action_forms():
+    a, b = EpuckEnv(task=TASK), EpuckEnv(task=TASK)
+    a.reset(seed=0)
+    b.reset(seed=0)
+    for act in ([1, 0], (0, 1), np.array([1, 1], np.int8)):  # a list, a tuple and an array act alike
+        assert a.step(act)[4]["pose"] == b.step(tuple(int(v) for v in act))[4]["pose"]
+    env = a
+    with pytest.raises(ParameterError, match=r"The 'action' parameter must be two wheel commands \(left, right\); got shape \(3,\)\."):
+        env.step(np.array([1, 0, 1]))
