@@ -9,7 +9,8 @@ module                     concept
 :mod:`logs.atomic`         atomic file output (temporary name, rename on success)
 :mod:`logs.jsonable`       numpy/Python values to strict JSON
 :mod:`logs.tables`         numpy structured arrays as MCAP message blocks
-:mod:`logs.foxglove_encoding`  Foxglove PosesInFrame / SceneUpdate protobuf messages
+:mod:`logs.foxglove_encoding`  Foxglove PosesInFrame / PoseInFrame / SceneUpdate protobuf messages
+:mod:`logs.playback`       the per-step Foxglove playback channels (pose and JSON state)
 :mod:`logs.logfile`        generic bnrobotics MCAP logs: :class:`LogWriter`, :func:`read_log`
 :mod:`logs.run`            the run recording: :class:`RunWriter`, :func:`read_run`
 :mod:`logs.bench`          recording throughput (``bnrobot bench``)
@@ -34,11 +35,13 @@ _EXPORTS = {
     "logs.tables": ["dtype_to_json", "dtype_from_json"],
     "logs.foxglove_encoding": [
         "ProtobufSchema", "encode_poses_in_frame", "encode_arena_scene", "poses_schema", "scene_update_schema",
+        "PoseInFrameEncoder", "pose_schema",
     ],
-    "logs.logfile": ["LogWriter", "LogFile", "ChannelInfo", "RawMessage", "read_log", "package_version"],
+    "logs.playback": ["StateEncoder", "state_schema", "pose_topic_of", "state_topic_of", "node_names_of"],
+    "logs.logfile": ["LogWriter", "LogFile", "ChannelInfo", "RawMessage", "PackedMessages", "read_log", "package_version"],
     "logs.run": [
         "STEP_FIELDS", "TRIAL_FIELDS", "step_dtype", "pack_states", "unpack_states", "step_rows",
-        "pose_topic", "RunWriter", "Run", "read_run",
+        "pose_topic", "RunWriter", "Run", "read_run", "PLAYBACK_AUTO_STEPS",
     ],
 }  # fmt: skip
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
@@ -71,15 +74,19 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
         check_range,
     )
     from logs.foxglove_encoding import (
+        PoseInFrameEncoder,
         ProtobufSchema,
         encode_arena_scene,
         encode_poses_in_frame,
+        pose_schema,
         poses_schema,
         scene_update_schema,
     )
     from logs.jsonable import json_dumps, to_jsonable
-    from logs.logfile import ChannelInfo, LogFile, LogWriter, RawMessage, package_version, read_log
+    from logs.logfile import ChannelInfo, LogFile, LogWriter, PackedMessages, RawMessage, package_version, read_log
+    from logs.playback import StateEncoder, node_names_of, pose_topic_of, state_schema, state_topic_of
     from logs.run import (
+        PLAYBACK_AUTO_STEPS,
         STEP_FIELDS,
         TRIAL_FIELDS,
         Run,
