@@ -201,3 +201,10 @@ def test_action_forms():
     env = a
     with pytest.raises(ParameterError, match=r"The 'action' parameter must be two wheel commands \(left, right\); got shape \(3,\)\."):
         env.step(np.array([1, 0, 1]))
+
+
+def test_make_imports_the_module_of_a_module_qualified_id():
+    import gymnasium
+
+    env = gymnasium.make("sim.env:bnrobotics/EpuckClapLight-v0")
+    assert env.spec.id == "bnrobotics/EpuckClapLight-v0" and isinstance(env.unwrapped, EpuckEnv)
