@@ -36,7 +36,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, Footer, Header, Message, MessageIndex, Metadata, Schema
+from mcap.records import Channel, Chunk, Header, MessageIndex, Metadata, Schema
 from mcap.data_stream import ReadDataStream
 from mcap.writer import CompressionType, Writer
 
