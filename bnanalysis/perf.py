@@ -147,7 +147,8 @@ def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo
         pb = measure_playback(n_steps=S["playback_steps"], tmpdir=tmp, repeats=3 if full else 1)
     results["mcap_playback"] = pb
     echo(f"  MCAP write with Foxglove playback {pb['with_steps_per_s'] / 1e6:.2f} M steps/s, without {pb['without_steps_per_s'] / 1e6:.2f} M"
-         f"  ({pb['slowdown']:.1f} x slower, {pb['with_bytes_per_step']:.0f} vs {pb['without_bytes_per_step']:.0f} B/step)")
+         f"  ({pb['slowdown']:.1f} x slower, {pb['with_bytes_per_step']:.0f} vs {pb['without_bytes_per_step']:.0f} B/step; "
+         f"read {pb['with_read_seconds']:.2f} vs {pb['without_read_seconds']:.2f} s)")
     d = bench_design(S["design"])
     results["design"] = d
     echo(f"  design run ({d['iterations']} it.) {d['design_seconds']:6.1f} s, shortcuts saved {100 * d['saved_fraction']:.0f}% of trial-steps"
