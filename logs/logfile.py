@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from importlib import metadata as _metadata
 from pathlib import Path
 from types import TracebackType
-from typing import Any, NamedTuple
+from typing import Any, BinaryIO, NamedTuple
 
 import numpy as np
 from mcap.data_stream import ReadDataStream
@@ -770,7 +770,6 @@ def read_log(
         footer = False
         problem: str | None = None
         n_chunks = 0
-        wanted: set[int] = set()  # ids of the channels whose messages are kept
 
         def take(rec: Any) -> None:
             if isinstance(rec, Schema):
