@@ -59,7 +59,7 @@ from bnanalysis.attractors import synchronous_landscape
 from bnanalysis.behaviour import behaviour_name
 from bnanalysis.dynamics import step_states
 from bnanalysis.fsa.machine import MealyMachine, minimise
-from bnanalysis.landscape import Attractor, Landscape
+from bnanalysis.landscape import Landscape
 from bnanalysis.roles import resolve_roles, select_words
 from bnanalysis.state_space import parse_word, word_string
 
@@ -165,30 +165,28 @@ def network_machine(
         for a in wl.attractors:
             behaviour[f"{word_string(u)}:{a.id}"] = cycle_output(a.outputs)
 
-    def outcomes(local: np.ndarray, w: tuple[int, ...]) -> frozenset[str]:
-        """Attractors reached from these local states (the phases) when word ``w`` arrives."""
-        x = local
-        if after(w) != w:
-            x = step_states(cl, cl.bases(np.array([w], np.int64)), x)
+    # every raw state's phases (local states), in one array, so that each word costs one vectorised call
+    raws = [START] + list(behaviour)
+    phases = [wls[held[0]].space.to_local(np.array([int(start_state)], np.int64))]
+    for r in raws[1:]:
+        u, _, i = r.rpartition(":")
+        wl = wls[parse_word(u, m)]
+        phases.append(wl.space.to_local(np.array(wl.attractors[int(i)].states, np.int64)))
+    cuts = np.cumsum([p.size for p in phases])[:-1]
+    x_all = np.concatenate(phases)
+    table: dict[tuple[str, str], frozenset[str]] = {}
+    for w, a in zip(alphabet, names):
+        x = x_all if after(w) == w else step_states(cl, cl.bases(np.array([w], np.int64)), x_all)
         ids, _ = wls[after(w)].locate(x, local=True)
-        return frozenset(f"{word_string(after(w))}:{int(i)}" for i in np.unique(ids))
-
-    cache: dict[tuple[str, str], frozenset[str]] = {}
-
-    def succ(r: str, w: tuple[int, ...]) -> frozenset[str]:
-        key = (r, word_string(w))
-        if key not in cache:
-            if r == START:
-                local = wls[held[0]].space.to_local(np.array([int(start_state)], np.int64))
-                cache[key] = outcomes(local, w)
+        v = word_string(after(w))
+        for r, got in zip(raws, np.split(ids, cuts)):
+            if r != START and r.rpartition(":")[0] == a:
+                table[r, a] = frozenset([r])  # the word already held: nothing changes
             else:
-                u, _, i = r.rpartition(":")
-                if u == word_string(w):
-                    cache[key] = frozenset([r])  # the word already held: nothing changes
-                else:
-                    a: Attractor = wls[parse_word(u, m)].attractors[int(i)]
-                    cache[key] = outcomes(wls[parse_word(u, m)].space.to_local(np.array(a.states, np.int64)), w)
-        return cache[key]
+                table[r, a] = frozenset(f"{v}:{int(i)}" for i in np.unique(got))
+
+    def succ(r: str, a: str) -> frozenset[str]:
+        return table[r, a]
 
     start = frozenset([START])
     entries = [start]
@@ -205,7 +203,7 @@ def network_machine(
     while queue:
         s = queue.popleft()
         for w, a in zip(alphabet, names):
-            t = frozenset().union(*(succ(r, w) for r in s))
+            t = frozenset().union(*(succ(r, a) for r in s))
             if t not in seen:
                 seen[t] = _set_name(t)
                 queue.append(t)
