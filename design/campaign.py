@@ -7,9 +7,13 @@ workers or on the order in which runs finish.  Each run writes its own directory
 campaign started again on the same directory keeps every finished run and only runs the rest.
 
 Outputs in ``DIR``: ``campaign.json`` (configuration, seed, run seeds), ``runs.csv``/``runs.parquet``
-(one row per run: seed, medians and quartiles of training and test error, success flags),
-``trials.csv``/``trials.parquet`` (one row per run, set and trial: the error),
-``figure4_training.png`` and ``figure4_testing.png`` (the paper's Figure 4), and ``summary.txt``.
+(one row per run: seed, medians and quartiles of training and test error, medians of the two error
+parts, ``behaviour``, success flags; :data:`RUN_COLUMNS`), ``trials.csv``/``trials.parquet`` (one row
+per run, set and trial: the error and its phototaxis and antiphototaxis parts, :mod:`design.behaviour`),
+``figure4_training.png`` and ``figure4_testing.png`` (the paper's Figure 4, runs coloured by
+behaviour, with the hand-made solver's and the random networks' levels), ``levels.json`` (those
+levels) and ``summary.txt`` (counts with Clopper–Pearson intervals, Fisher's exact test against the
+paper, medians with bootstrap intervals; :mod:`design.stats`).
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ from logs.errors import BNRoboticsError, ParameterError
 from logs.jsonable import json_dumps
 from sim.rng import spawn_seeds
 
-__all__ = ["CampaignResult", "SchedulerError", "dask_client", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "campaign_tables"]
+__all__ = ["RunJob", "prepare_campaign", "execute_runs", "CampaignResult", "SchedulerError", "dask_client", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "PAPER", "campaign_tables", "campaign_levels", "summary_lines", "RUN_COLUMNS"]
 
 log = logging.getLogger(__name__)
 
@@ -41,8 +45,6 @@ GOOD_ERROR = 0.11
 SUCCESS_ERROR = 0.25
 """A run is *successful* when its median training and test errors are both below this (assumed: the
 paper's successful runs are well separated from the ≈ 0.5 'phototaxis only' ones)."""
-PHOTOTAXIS_BAND = (0.4, 0.6)
-"""A run 'only does phototaxis' when its median test error is in this band (assumed)."""
 
 
 class SchedulerError(BNRoboticsError, OSError):
@@ -58,6 +60,8 @@ class CampaignResult:
     failed: dict[int, str]
     out: Path
     summary: str
+    reused: int = 0
+    """Finished runs found in the directory and kept (not computed again) by this invocation."""
 
 
 def _run_one(config_dict: dict, seed: int, run_dir: str, run_id: int, record: bool) -> dict:
@@ -65,8 +69,18 @@ def _run_one(config_dict: dict, seed: int, run_dir: str, run_id: int, record: bo
     return design_run(DesignConfig.from_dict(config_dict), seed, run_dir, record=record, run_id=run_id)
 
 
-def dask_client(scheduler: str | None, workers: int):
-    """A Dask client: on the scheduler at ``scheduler`` (clear error within seconds if unreachable), else on a new LocalCluster of ``workers`` processes; returns (client, cluster or None)."""
+def dask_client(scheduler: str | None, workers: int, *, dashboard: bool = False):
+    """A Dask client and its cluster (None on an existing scheduler).
+
+    On the scheduler at ``scheduler`` (a clear error within seconds if it is unreachable), else on a new
+    LocalCluster of ``workers`` processes that listens on 127.0.0.1 only.  Its dashboard is served (on
+    127.0.0.1, a free port) only when ``dashboard`` is true, which needs bokeh (the ``dashboard`` extra).
+    The worker processes ignore SIGINT: Ctrl-C reaches this process alone, which stops the work and
+    closes the cluster, instead of every worker printing a traceback.
+    """
+    import signal
+    import threading
+
     from dask.distributed import Client, LocalCluster
 
     logging.getLogger("distributed").setLevel(logging.WARNING)  # dask's INFO chatter is not for users
@@ -76,7 +90,24 @@ def dask_client(scheduler: str | None, workers: int):
             return Client(scheduler, timeout="5s"), None
         except (OSError, TimeoutError) as exc:
             raise SchedulerError(f"The 'scheduler' address {scheduler!r} cannot be reached: {exc}.") from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.WARNING)  # ":0": a free port (None does not disable it, dask/distributed#8136)
+    if dashboard:
+        try:
+            import bokeh  # noqa: F401
+        except ImportError:
+            raise ParameterError("The Dask dashboard needs bokeh: pip install 'bnrobotics[dashboard]' (or run without the dashboard).") from None
+    # the scheduler always starts an HTTP server (health, metrics); "127.0.0.1:0": loopback only, a free port
+    kwargs = dict(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                  dashboard_address="127.0.0.1:0", worker_dashboard_address=None,
+                  scheduler_kwargs={"dashboard": bool(dashboard)}, silence_logs=logging.WARNING)
+    main_thread = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None  # inherited by the spawned workers
+    try:
+        cluster = LocalCluster(**kwargs)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGINT, old)
+    if dashboard:
+        log.warning("Dask dashboard: %s", cluster.dashboard_link)
     return Client(cluster), cluster
 
 
@@ -95,6 +126,103 @@ def _check_campaign_file(out: Path, header: dict) -> None:
     atomic_write_text(p, json_dumps(header, indent=1))
 
 
+@dataclass(frozen=True)
+class RunJob:
+    """One design run to do: the campaign directory, the run's index and seed."""
+
+    out: Path
+    run: int
+    seed: int
+
+    @property
+    def run_dir(self) -> Path:
+        """``out/runs/run_XXX``."""
+        return self.out / "runs" / f"run_{self.run:03d}"
+
+
+def prepare_campaign(config: DesignConfig, out: str | os.PathLike, *, runs: int, seed: int) -> tuple[Path, list[int], list[int]]:
+    """Create (or check, to resume) the campaign directory ``out``; return it, the run seeds and the runs still to do.
+
+    Raises
+    ------
+    ParameterError
+        If ``runs`` is not a positive int, or ``out`` holds a campaign with another seed or configuration.
+    """
+    if not isinstance(runs, int) or isinstance(runs, bool) or runs < 1:
+        raise ParameterError(f"The 'runs' parameter must be a positive int; got {runs!r}.")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = spawn_seeds(seed, runs)
+    header = {"seed": int(seed), "runs": runs, "seeds": seeds, "config": config.to_dict()}
+    _check_campaign_file(out, header)
+    todo = [i for i in range(runs) if load_result(out / "runs" / f"run_{i:03d}") is None]
+    return out, seeds, todo
+
+
+def execute_runs(
+    configs: DesignConfig | dict[Path, DesignConfig],
+    jobs: list[RunJob],
+    *,
+    workers: int = 2,
+    scheduler: str | None = None,
+    record: bool = True,
+    progress: Callable[[RunJob, dict | None], None] | None = None,
+    dashboard: bool = False,
+) -> dict[tuple[Path, int], str]:
+    """Do ``jobs`` (serially with ``workers=0``, else on one Dask client); return the failed ones with their errors.
+
+    ``configs`` is one configuration for every job, or one per campaign directory (a sweep).  A run that
+    raises (or whose worker dies twice) is logged and reported; the others go on.
+    """
+    def cfg_of(job):
+        return (configs[job.out] if isinstance(configs, dict) else configs).to_dict()
+
+    failed: dict = {}
+
+    def done(job, res, exc):
+        if exc is not None:
+            failed[(job.out, job.run)] = f"{type(exc).__name__}: {exc}"
+            log.error("run %d in %s failed: %s", job.run, job.out, failed[(job.out, job.run)])
+        if progress:
+            progress(job, res)
+
+    if not jobs:
+        return failed
+    if workers == 0 and not scheduler:
+        for job in jobs:
+            try:
+                res, exc = _run_one(cfg_of(job), job.seed, str(job.run_dir), job.run, record), None
+            except (KeyboardInterrupt, BNRoboticsError):
+                raise
+            except Exception as e:  # as on Dask: report the run as failed, keep the others
+                res, exc = None, e
+            done(job, res, exc)
+        return failed
+    from dask.distributed import as_completed
+
+    client, cluster = dask_client(scheduler, workers, dashboard=dashboard)
+    try:
+        futures = {
+            client.submit(_run_one, cfg_of(job), job.seed, str(job.run_dir), job.run, record,
+                          key=f"bnrobot-run-{j}-{job.run}-{job.seed}", retries=1, pure=False): job
+            for j, job in enumerate(jobs)
+        }
+        for fut in as_completed(futures):
+            job = futures[fut]
+            try:
+                res, exc = fut.result(), None
+            except KeyboardInterrupt:
+                raise
+            except Exception as e:  # a worker died twice or the run raised: report, keep the others
+                res, exc = None, e
+            done(job, res, exc)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return failed
+
+
 def run_campaign(
     config: DesignConfig,
     out: str | os.PathLike,
@@ -105,6 +233,7 @@ def run_campaign(
     scheduler: str | None = None,
     record: bool = True,
     progress: Callable[[int, dict | None], None] | None = None,
+    dashboard: bool = False,
 ) -> CampaignResult:
     """Run (or resume) a campaign of ``runs`` designs into ``out``.
 
@@ -116,86 +245,91 @@ def run_campaign(
         Address of an existing Dask scheduler (``tcp://host:8786``); overrides ``workers``.
     progress : callable, optional
         Called as ``progress(run_id, result_or_None)`` when a run finishes (None when it failed).
+    dashboard : bool, default=False
+        Serve the LocalCluster's Dask dashboard on 127.0.0.1 (needs bokeh); see :func:`dask_client`.
     """
-    if not isinstance(runs, int) or runs < 1:
-        raise ParameterError(f"The 'runs' parameter must be a positive int; got {runs!r}.")
     if not isinstance(workers, int) or workers < 0:
         raise ParameterError(f"The 'workers' parameter must be a non-negative int; got {workers!r}.")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    seeds = spawn_seeds(seed, runs)
-    header = {"seed": int(seed), "runs": runs, "seeds": seeds, "config": config.to_dict()}
-    _check_campaign_file(out, header)
-    cfg = config.to_dict()
-    todo = [i for i in range(runs) if load_result(out / "runs" / f"run_{i:03d}") is None]
-    failed: dict[int, str] = {}
-    if todo and workers == 0 and not scheduler:
-        for i in todo:
-            try:
-                res = _run_one(cfg, seeds[i], str(out / "runs" / f"run_{i:03d}"), i, record)
-            except (KeyboardInterrupt, BNRoboticsError):
-                raise
-            except Exception as exc:  # as on Dask: report the run as failed, keep the others
-                failed[i] = f"{type(exc).__name__}: {exc}"
-                log.error("run %d failed: %s", i, failed[i])
-                res = None
-            if progress:
-                progress(i, res)
-    elif todo:
-        from dask.distributed import as_completed
+    out, seeds, todo = prepare_campaign(config, out, runs=runs, seed=seed)
+    jobs = [RunJob(out, i, seeds[i]) for i in todo]
+    failed = execute_runs(config, jobs, workers=workers, scheduler=scheduler, record=record, dashboard=dashboard,
+                          progress=(lambda job, res: progress(job.run, res)) if progress else None)
+    result = summarise(out, runs, {run: msg for (_, run), msg in failed.items()})
+    result.reused = runs - len(todo)
+    return result
 
-        client, cluster = dask_client(scheduler, workers)
-        try:
-            futures = {
-                client.submit(_run_one, cfg, seeds[i], str(out / "runs" / f"run_{i:03d}"), i, record, key=f"bnrobot-run-{seed}-{i}", retries=1, pure=False): i
-                for i in todo
-            }
-            for fut in as_completed(futures):
-                i = futures[fut]
-                try:
-                    res = fut.result()
-                except KeyboardInterrupt:
-                    raise
-                except Exception as exc:  # a worker died twice or the run raised: report, keep the others
-                    failed[i] = f"{type(exc).__name__}: {exc}"
-                    log.error("run %d failed: %s", i, failed[i])
-                    res = None
-                if progress:
-                    progress(i, res)
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
-    return summarise(out, runs, failed)
+
+def _run_parts(run_dir: Path, res: dict) -> dict[str, dict[str, np.ndarray]]:
+    """Error and both parts of every training and test trial of a finished run, from its files.
+
+    The final network (``network.json``), the trial sets (``sets.json``) and the configuration
+    (``result.json``) are read back and the trials re-simulated with the kernel (a few milliseconds);
+    the errors must equal those stored in ``result.json`` (else the files do not belong together).
+    """
+    from design.behaviour import trial_parts
+    from design.objective import TrialSets
+    from sim.network_io import load_network
+
+    config = DesignConfig.from_dict(res["config"])
+    sets = TrialSets.from_dict(json.loads((run_dir / "sets.json").read_text())[-1])
+    net = load_network(run_dir / "network.json")
+    out = {}
+    for which, specs, stored in (("train", sets.train, res["train_errors"]), ("test", sets.test, res["test_errors"])):
+        parts = trial_parts(net, specs, task=config.test_task, coupling=config.coupling, world=config.world, update=config.update)
+        if not np.allclose(parts["error"], np.asarray(stored, dtype=np.float64), rtol=0, atol=1e-12):
+            raise BNRoboticsError(f"The run in {str(run_dir)!r}: its {which} errors re-simulated from network.json and sets.json "
+                                  "differ from those in result.json; the run's files do not belong together.")
+        out[which] = parts
+    return out
+
+
+RUN_COLUMNS = ["run", "seed", "train_mean", "train_median", "train_q1", "train_q3", "train_median_photo", "train_median_anti",
+               "test_mean", "test_median", "test_q1", "test_q3", "test_median_photo", "test_median_anti",
+               "behaviour", "train_behaviour", "success", "good", "phototaxis_only", "phase1_end_error", "seconds", "saved_fraction"]
+"""Columns of ``runs.csv``: errors and parts are medians (or means / quartiles) over a set's trials;
+``behaviour`` is from the test medians of the parts (training when there is no test set)."""
 
 
 def campaign_tables(out: str | os.PathLike, runs: int) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The per-run and per-trial tables of the finished runs in ``out``."""
+    """The per-run and per-trial tables of the finished runs in ``out``.
+
+    ``trials`` has one row per run, set and trial with the error and its two parts (``photo``,
+    ``anti``; :mod:`design.behaviour`).  ``runs`` has the columns :data:`RUN_COLUMNS`.
+    """
+    from design.behaviour import set_parts
+
     out = Path(out)
     rows, trows = [], []
     for i in range(runs):
-        res = load_result(out / "runs" / f"run_{i:03d}")
+        run_dir = out / "runs" / f"run_{i:03d}"
+        res = load_result(run_dir)
         if res is None:
             continue
-        tr, te = np.asarray(res["train_errors"]), np.asarray(res["test_errors"])
-        row = {"run": i, "seed": res["seed"], "train_mean": tr.mean(), "train_median": np.median(tr),
-               "train_q1": np.quantile(tr, 0.25), "train_q3": np.quantile(tr, 0.75)}
-        if te.size:
-            row.update({"test_mean": te.mean(), "test_median": np.median(te), "test_q1": np.quantile(te, 0.25), "test_q3": np.quantile(te, 0.75)})
-        else:
-            row.update({"test_mean": np.nan, "test_median": np.nan, "test_q1": np.nan, "test_q3": np.nan})
+        parts = _run_parts(run_dir, res)
+        tr, te = parts["train"]["error"], parts["test"]["error"]
+        row = {"run": i, "seed": res["seed"], "train_mean": tr.mean()}
+        for which, p in parts.items():
+            s = set_parts(p["error"], p["photo"], p["anti"])
+            row.update({f"{which}_median": s["median"], f"{which}_q1": s["q1"], f"{which}_q3": s["q3"],
+                        f"{which}_median_photo": s["median_photo"], f"{which}_median_anti": s["median_anti"],
+                        f"{which}_behaviour": s["behaviour"]})
+        row["test_mean"] = te.mean() if te.size else np.nan
         med_test = row["test_median"] if te.size else row["train_median"]
+        row["behaviour"] = row["test_behaviour"] if te.size else row["train_behaviour"]
         row["success"] = bool(row["train_median"] < SUCCESS_ERROR and med_test < SUCCESS_ERROR)
         row["good"] = bool(med_test < GOOD_ERROR)
-        row["phototaxis_only"] = bool(PHOTOTAXIS_BAND[0] <= med_test <= PHOTOTAXIS_BAND[1])
+        row["phototaxis_only"] = row["behaviour"] == "phototaxis only"
+        ends = res.get("phase_end_errors") or []
+        row["phase1_end_error"] = ends[0] if len(ends) > 1 else np.nan
         row["seconds"] = res.get("seconds")
         row["saved_fraction"] = res.get("saved_fraction")
         rows.append(row)
-        trows += [{"run": i, "seed": res["seed"], "set": "train", "trial": j, "error": e} for j, e in enumerate(tr)]
-        trows += [{"run": i, "seed": res["seed"], "set": "test", "trial": j, "error": e} for j, e in enumerate(te)]
-    cols = ["run", "seed", "train_mean", "train_median", "train_q1", "train_q3", "test_mean", "test_median", "test_q1",
-            "test_q3", "success", "good", "phototaxis_only", "seconds", "saved_fraction"]
-    return pd.DataFrame(rows, columns=cols), pd.DataFrame(trows, columns=["run", "seed", "set", "trial", "error"])
+        for which in ("train", "test"):
+            p = parts[which]
+            trows += [{"run": i, "seed": res["seed"], "set": which, "trial": j, "error": p["error"][j],
+                       "photo": p["photo"][j], "anti": p["anti"][j]} for j in range(p["error"].size)]
+    return (pd.DataFrame(rows, columns=RUN_COLUMNS),
+            pd.DataFrame(trows, columns=["run", "seed", "set", "trial", "error", "photo", "anti"]))
 
 
 def _write_table(df: pd.DataFrame, base: Path) -> None:
@@ -205,6 +339,98 @@ def _write_table(df: pd.DataFrame, base: Path) -> None:
         df.to_parquet(f, index=False)
 
 
+PAPER = {"success": (4, 30), "good": (3, 30)}
+"""The paper's counts: 4/30 successful runs, 3/30 with median test error < 0.11."""
+
+
+def campaign_levels(out: str | os.PathLike, runs_df: pd.DataFrame) -> dict:
+    """The baselines' levels on a campaign's own trials: the hand-made solver and the random networks.
+
+    The solver is :func:`design.baselines.solver_network` for the campaign's coupling; the random
+    networks are the finished runs' starting networks (``initial_network.json``: random networks of
+    the campaign's kind).  Both are run on the first finished run's training and test sets with the
+    campaign's task and world.
+
+    Returns
+    -------
+    dict with, per set (``train``, ``test``): ``solver_median`` (median error over the trials),
+    ``solver_behaviour``, ``random_median`` (median over networks of each network's median error),
+    ``random_behaviours`` (label -> count); empty when no run has finished.
+    """
+    from design.baselines import solver_network
+    from design.behaviour import set_parts, trial_parts
+    from design.objective import TrialSets
+    from sim.network_io import load_network
+
+    out = Path(out)
+    if not len(runs_df):
+        return {}
+    first = out / "runs" / f"run_{int(runs_df['run'].iloc[0]):03d}"
+    res = load_result(first)
+    config = DesignConfig.from_dict(res["config"])
+    sets = TrialSets.from_dict(json.loads((first / "sets.json").read_text())[-1])
+    kw = {"task": config.test_task, "coupling": config.coupling, "world": config.world, "update": config.update}
+    solver = solver_network(config.coupling)
+    randoms = [load_network(out / "runs" / f"run_{int(i):03d}" / "initial_network.json") for i in runs_df["run"]]
+    levels: dict = {}
+    for which in ("train", "test"):
+        specs = getattr(sets, which)
+        if not specs:
+            continue
+        p = trial_parts(solver, specs, **kw)
+        s = set_parts(p["error"], p["photo"], p["anti"])
+        meds, labels = [], []
+        for net in randoms:
+            d = trial_parts(net, specs, **kw)
+            q = set_parts(d["error"], d["photo"], d["anti"])
+            meds.append(q["median"])
+            labels.append(q["behaviour"])
+        levels[which] = {"solver_median": s["median"], "solver_behaviour": s["behaviour"],
+                         "random_median": float(np.median(meds)), "random_medians": meds,
+                         "random_behaviours": {b: labels.count(b) for b in sorted(set(labels))}}
+    return levels
+
+
+def summary_lines(runs_df: pd.DataFrame, levels: dict | None = None, *, paper: bool = True) -> list[str]:
+    """The summary of a campaign's runs: counts with Clopper–Pearson 95 % intervals (and Fisher's exact
+    test against the paper), behaviours, medians over runs with bootstrap 95 % intervals, baseline levels."""
+    from design.behaviour import BEHAVIOURS, PART_OK
+    from design.stats import fisher, fmt_count, fmt_median
+
+    n = len(runs_df)
+    if not n:
+        return []
+    test = runs_df["test_median"].fillna(runs_df["train_median"])
+    k_s, k_g = int(runs_df["success"].sum()), int(runs_df["good"].sum())
+    ps = f"   [paper: 4/30, Fisher p = {fisher(k_s, n, *PAPER['success']):.2f}]" if paper else ""
+    pg = f"   [paper: 3/30, Fisher p = {fisher(k_g, n, *PAPER['good']):.2f}]" if paper else ""
+    lines = [
+        "counts: k/n [Clopper-Pearson 95 % interval of the proportion]; medians: m [bootstrap 95 % interval]",
+        f"successful (median training and test error < {SUCCESS_ERROR}): {fmt_count(k_s, n)}{ps}",
+        f"median test error < {GOOD_ERROR}: {fmt_count(k_g, n)}{pg}",
+        f"behaviour on the test set (median phototaxis / antiphototaxis part < {PART_OK}):",
+    ]
+    for b in BEHAVIOURS:
+        lines.append(f"  {b}: {fmt_count(int((runs_df['behaviour'] == b).sum()), n)}")
+    lines += [
+        f"median over runs of the median test error: {fmt_median(test)}",
+        f"median over runs of the median training error: {fmt_median(runs_df['train_median'])}",
+        f"median over runs of the median test phototaxis part: {fmt_median(runs_df['test_median_photo'].fillna(runs_df['train_median_photo']))}",
+        f"median over runs of the median test antiphototaxis part: {fmt_median(runs_df['test_median_anti'].fillna(runs_df['train_median_anti']))}",
+    ]
+    if runs_df["phase1_end_error"].notna().any():
+        lines.append(f"phase-1 end (mean training error, T = 500, no clap), median over runs: {fmt_median(runs_df['phase1_end_error'])}")
+    best = int(runs_df.loc[test.idxmin(), "run"])
+    lines.append(f"best run: {best} (median test error {test.min():.3f}, {runs_df.loc[test.idxmin(), 'behaviour']})")
+    for which, name in (("test", "test"), ("train", "training")):
+        lv = (levels or {}).get(which)
+        if lv:
+            rb = ", ".join(f"{b} {c}" for b, c in lv["random_behaviours"].items())
+            lines.append(f"baselines on the {name} set: hand-made solver median {lv['solver_median']:.3f} ({lv['solver_behaviour']}); "
+                         f"the {len(lv['random_medians'])} random starting networks: median of medians {lv['random_median']:.3f} ({rb})")
+    return lines
+
+
 def summarise(out: str | os.PathLike, runs: int, failed: dict[int, str] | None = None) -> CampaignResult:
     """Write the tables, Figure 4 and the summary of the finished runs in ``out``."""
     out = Path(out)
@@ -212,20 +438,16 @@ def summarise(out: str | os.PathLike, runs: int, failed: dict[int, str] | None =
     runs_df, trials_df = campaign_tables(out, runs)
     _write_table(runs_df, out / "runs")
     _write_table(trials_df, out / "trials")
+    levels = campaign_levels(out, runs_df)
     if len(runs_df):
-        figure4(trials_df, runs_df, out, threshold=GOOD_ERROR)
+        figure4(trials_df, runs_df, out, threshold=GOOD_ERROR, levels=levels)
     n = len(runs_df)
     lines = [
         f"campaign in {out}: {n}/{runs} runs finished" + (f", {len(failed)} failed ({sorted(failed)})" if failed else ""),
+        *summary_lines(runs_df, levels),
     ]
-    if n:
-        lines += [
-            f"successful (median training and test error < {SUCCESS_ERROR}): {int(runs_df['success'].sum())}/{n}   [paper: 4/30]",
-            f"median test error < {GOOD_ERROR}: {int(runs_df['good'].sum())}/{n}   [paper: 3/30]",
-            f"phototaxis only (median test error in {list(PHOTOTAXIS_BAND)}): {int(runs_df['phototaxis_only'].sum())}/{n}   [paper: the other runs, E ≈ 0.5]",
-            f"best run: {int(runs_df.loc[runs_df['test_median'].fillna(runs_df['train_median']).idxmin(), 'run'])} "
-            f"(median test error {runs_df['test_median'].min():.3f})",
-        ]
     text = "\n".join(lines)
     atomic_write_text(out / "summary.txt", text + "\n")
+    if levels:
+        atomic_write_text(out / "levels.json", json_dumps(levels, indent=1))
     return CampaignResult(runs_df, trials_df, failed, out, text)
