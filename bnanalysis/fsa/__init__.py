@@ -8,6 +8,6 @@
 """
 
 from bnanalysis.fsa.machine import MealyMachine, equivalence_classes, minimise
-from bnanalysis.fsa.network import START, cycle_output, mealy_machine, network_machine
+from bnanalysis.fsa.network import START, cycle_output, machine_trace, mealy_machine, network_machine
 
-__all__ = ["MealyMachine", "START", "cycle_output", "equivalence_classes", "mealy_machine", "minimise", "network_machine"]
+__all__ = ["MealyMachine", "START", "cycle_output", "equivalence_classes", "machine_trace", "mealy_machine", "minimise", "network_machine"]

@@ -63,7 +63,7 @@ from bnanalysis.landscape import Landscape
 from bnanalysis.roles import resolve_roles, select_words
 from bnanalysis.state_space import parse_word, word_string
 
-__all__ = ["network_machine", "mealy_machine", "cycle_output", "START"]
+__all__ = ["network_machine", "mealy_machine", "machine_trace", "cycle_output", "START"]
 
 #: Name of the start state (the network's start state, before any input).
 START = "start"
@@ -253,3 +253,48 @@ def mealy_machine(
     """
     raw, _ = network_machine(net, coupling, all_attractors=all_attractors, **kwargs)
     return minimise(raw, keep_unreachable=all_attractors) if minimal else raw
+
+
+def machine_trace(machine: MealyMachine, words: np.ndarray) -> tuple[list[str], list[bool]]:
+    """The machine's state after each step of a recorded trial, read from its input words.
+
+    A step is an input event when its word is a pulse (its pulse bit is 1) or differs from the word
+    held so far; the step after a pulse is no event when it holds the pulse's held word (the
+    pulse symbol already includes it).  The first step is always an event (from the start state).
+
+    Parameters
+    ----------
+    machine : MealyMachine
+        From :func:`mealy_machine` (its ``info["pulse"]`` says which bit is the pulse).
+    words : ndarray of shape (T, m), {0, 1}
+        The input nodes' values at each step (as :func:`bnanalysis.run_analysis.recording_arrays` gives them).
+
+    Returns
+    -------
+    states : list of str
+        The machine state after each step.
+    events : list of bool
+        Whether the step was an input event.
+
+    Raises
+    ------
+    ParameterError
+        If a word of the trial is not in the machine's alphabet.
+    """
+    pulse = machine.info.get("pulse")
+    alphabet = set(machine.inputs)
+    q = machine.initial
+    held = None
+    states, events = [], []
+    for row in np.asarray(words).astype(np.int64):
+        w = "".join(str(int(b)) for b in row)
+        if w not in alphabet:
+            raise ParameterError(f"The recorded word {w!r} is not in the machine's alphabet (the words the sensors can produce).")
+        is_pulse = pulse is not None and w[pulse] == "1"
+        event = is_pulse or w != held
+        if event:
+            q, _ = machine.step(q, w)
+            held = w[:pulse] + "0" + w[pulse + 1:] if is_pulse else w
+        states.append(q)
+        events.append(event)
+    return states, events
