@@ -59,11 +59,11 @@ from bnanalysis.attractors import synchronous_landscape
 from bnanalysis.behaviour import behaviour_name
 from bnanalysis.dynamics import step_states
 from bnanalysis.fsa.machine import MealyMachine, minimise
-from bnanalysis.landscape import Attractor, Landscape
+from bnanalysis.landscape import Landscape
 from bnanalysis.roles import resolve_roles, select_words
 from bnanalysis.state_space import parse_word, word_string
 
-__all__ = ["network_machine", "mealy_machine", "cycle_output", "START"]
+__all__ = ["network_machine", "mealy_machine", "machine_trace", "cycle_output", "START"]
 
 #: Name of the start state (the network's start state, before any input).
 START = "start"
@@ -165,30 +165,28 @@ def network_machine(
         for a in wl.attractors:
             behaviour[f"{word_string(u)}:{a.id}"] = cycle_output(a.outputs)
 
-    def outcomes(local: np.ndarray, w: tuple[int, ...]) -> frozenset[str]:
-        """Attractors reached from these local states (the phases) when word ``w`` arrives."""
-        x = local
-        if after(w) != w:
-            x = step_states(cl, cl.bases(np.array([w], np.int64)), x)
+    # every raw state's phases (local states), in one array, so that each word costs one vectorised call
+    raws = [START] + list(behaviour)
+    phases = [wls[held[0]].space.to_local(np.array([int(start_state)], np.int64))]
+    for r in raws[1:]:
+        u, _, i = r.rpartition(":")
+        wl = wls[parse_word(u, m)]
+        phases.append(wl.space.to_local(np.array(wl.attractors[int(i)].states, np.int64)))
+    cuts = np.cumsum([p.size for p in phases])[:-1]
+    x_all = np.concatenate(phases)
+    table: dict[tuple[str, str], frozenset[str]] = {}
+    for w, a in zip(alphabet, names):
+        x = x_all if after(w) == w else step_states(cl, cl.bases(np.array([w], np.int64)), x_all)
         ids, _ = wls[after(w)].locate(x, local=True)
-        return frozenset(f"{word_string(after(w))}:{int(i)}" for i in np.unique(ids))
-
-    cache: dict[tuple[str, str], frozenset[str]] = {}
-
-    def succ(r: str, w: tuple[int, ...]) -> frozenset[str]:
-        key = (r, word_string(w))
-        if key not in cache:
-            if r == START:
-                local = wls[held[0]].space.to_local(np.array([int(start_state)], np.int64))
-                cache[key] = outcomes(local, w)
+        v = word_string(after(w))
+        for r, got in zip(raws, np.split(ids, cuts)):
+            if r != START and r.rpartition(":")[0] == a:
+                table[r, a] = frozenset([r])  # the word already held: nothing changes
             else:
-                u, _, i = r.rpartition(":")
-                if u == word_string(w):
-                    cache[key] = frozenset([r])  # the word already held: nothing changes
-                else:
-                    a: Attractor = wls[parse_word(u, m)].attractors[int(i)]
-                    cache[key] = outcomes(wls[parse_word(u, m)].space.to_local(np.array(a.states, np.int64)), w)
-        return cache[key]
+                table[r, a] = frozenset(f"{v}:{int(i)}" for i in np.unique(got))
+
+    def succ(r: str, a: str) -> frozenset[str]:
+        return table[r, a]
 
     start = frozenset([START])
     entries = [start]
@@ -205,7 +203,7 @@ def network_machine(
     while queue:
         s = queue.popleft()
         for w, a in zip(alphabet, names):
-            t = frozenset().union(*(succ(r, w) for r in s))
+            t = frozenset().union(*(succ(r, a) for r in s))
             if t not in seen:
                 seen[t] = _set_name(t)
                 queue.append(t)
@@ -255,3 +253,48 @@ def mealy_machine(
     """
     raw, _ = network_machine(net, coupling, all_attractors=all_attractors, **kwargs)
     return minimise(raw, keep_unreachable=all_attractors) if minimal else raw
+
+
+def machine_trace(machine: MealyMachine, words: np.ndarray) -> tuple[list[str], list[bool]]:
+    """The machine's state after each step of a recorded trial, read from its input words.
+
+    A step is an input event when its word is a pulse (its pulse bit is 1) or differs from the word
+    held so far; the step after a pulse is no event when it holds the pulse's held word (the
+    pulse symbol already includes it).  The first step is always an event (from the start state).
+
+    Parameters
+    ----------
+    machine : MealyMachine
+        From :func:`mealy_machine` (its ``info["pulse"]`` says which bit is the pulse).
+    words : ndarray of shape (T, m), {0, 1}
+        The input nodes' values at each step (as :func:`bnanalysis.run_analysis.recording_arrays` gives them).
+
+    Returns
+    -------
+    states : list of str
+        The machine state after each step.
+    events : list of bool
+        Whether the step was an input event.
+
+    Raises
+    ------
+    ParameterError
+        If a word of the trial is not in the machine's alphabet.
+    """
+    pulse = machine.info.get("pulse")
+    alphabet = set(machine.inputs)
+    q = machine.initial
+    held = None
+    states, events = [], []
+    for row in np.asarray(words).astype(np.int64):
+        w = "".join(str(int(b)) for b in row)
+        if w not in alphabet:
+            raise ParameterError(f"The recorded word {w!r} is not in the machine's alphabet (the words the sensors can produce).")
+        is_pulse = pulse is not None and w[pulse] == "1"
+        event = is_pulse or w != held
+        if event:
+            q, _ = machine.step(q, w)
+            held = w[:pulse] + "0" + w[pulse + 1:] if is_pulse else w
+        states.append(q)
+        events.append(event)
+    return states, events
