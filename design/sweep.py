@@ -146,6 +146,7 @@ def run_sweep(
     scheduler: str | None = None,
     record: bool = False,
     progress: Callable[[str, int, dict | None], None] | None = None,
+    dashboard: bool = False,
 ) -> Sweep:
     """Run (or resume) one campaign of ``runs`` runs per cell of ``grid``; write ``sweep.csv`` and ``sweep.png``.
 
@@ -157,7 +158,7 @@ def run_sweep(
         Axes from :data:`AXES`.
     runs, seed : int
         Runs per cell and the campaign seed shared by every cell (paired cells).
-    workers, scheduler :
+    workers, scheduler, dashboard :
         As in :func:`design.campaign.run_campaign`; all runs of all cells share one client.
     record : bool, default=False
         Also record each final network's trials to MCAP.
@@ -183,7 +184,7 @@ def run_sweep(
         by_dir[d] = cfg
         jobs += [RunJob(d, i, seeds[i]) for i in todo]
     cb = (lambda job, res: progress(job.out.name, job.run, res)) if progress else None
-    failed = execute_runs(by_dir, jobs, workers=workers, scheduler=scheduler, record=record, progress=cb)
+    failed = execute_runs(by_dir, jobs, workers=workers, scheduler=scheduler, record=record, progress=cb, dashboard=dashboard)
     for d in by_dir:
         summarise(d, runs, {r: m for (dd, r), m in failed.items() if dd == d})
     table = sweep_table(out, settings, runs)

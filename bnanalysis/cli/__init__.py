@@ -15,6 +15,7 @@ Layout
 * one module per command group: :mod:`~bnanalysis.cli.record` (``record``),
   :mod:`~bnanalysis.cli.design` (``design``, ``campaign``), :mod:`~bnanalysis.cli.analysis`
   (``analyze``, ``view``), :mod:`~bnanalysis.cli.studies` (``landscape``, ``compare``, ``methods``),
+  :mod:`~bnanalysis.cli.baselines` (``baselines``), :mod:`~bnanalysis.cli.sweep` (``sweep``, ``generalise``),
   :mod:`~bnanalysis.cli.bench` (``bench``), :mod:`~bnanalysis.cli.demo` (``demo``).
 
 How to add a command
@@ -70,6 +71,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "design",
     "analysis",
     "studies",
+    "baselines",
+    "sweep",
     "bench",
     "demo",
 )
