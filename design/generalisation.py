@@ -1,7 +1,7 @@
 """Generalisation of designed networks: the final networks of a campaign under conditions they were not designed for.
 
 Each *condition* (:data:`CONDITIONS`) changes the test task or the world: the clap outside the trained
-window {500..650}, several claps (the behaviour alternating at each), sensor and actuator noise on,
+window {500..650} (early: {200..350}, late: {700..850}, scaled with T), several claps (the behaviour alternating at each), sensor and actuator noise on,
 other start boxes, no perturbation.  Its test set has the campaign's test size and is drawn from the
 campaign's test seed (:func:`design.objective.set_seeds`), so the conditions that change neither the
 start box nor the number of claps keep the test set's poses (only what the condition changes differs).
@@ -31,11 +31,13 @@ from logs.errors import ParameterError
 
 __all__ = ["CONDITIONS", "condition_setting", "generalisation", "write_generalisation"]
 
-#: name -> (task changes, world changes).  ``"test"`` is the campaign's own test condition.
+#: name -> (task changes, world changes).  ``"test"`` is the campaign's own test condition.  A
+#: ``clap_fraction`` (a, b) is the clap window {round(a T) .. round(b T)} of the test task's T (the paper's
+#: {500..650} is (0.5, 0.65) of T = 1000; the early and late windows are {200..350} and {700..850} there).
 CONDITIONS: dict[str, tuple[dict, dict]] = {
     "test": ({}, {}),
-    "clap 200..350": ({"clap_range": (200, 350)}, {}),
-    "clap 700..850": ({"clap_range": (700, 850)}, {}),
+    "early clap (0.20-0.35 T)": ({"clap_fraction": (0.20, 0.35)}, {}),
+    "late clap (0.70-0.85 T)": ({"clap_fraction": (0.70, 0.85)}, {}),
     "2 claps": ({"n_claps": 2}, {}),
     "3 claps": ({"n_claps": 3}, {}),
     "sensor noise 0.1": ({}, {"sensor_noise": 0.1}),
@@ -51,7 +53,11 @@ def condition_setting(config: DesignConfig, name: str, conditions: Mapping[str, 
     """``(task, world)`` of condition ``name`` for a campaign of ``config`` (its test task and world changed)."""
     if name not in conditions:
         raise ParameterError(f"The 'condition' parameter must be one of {list(conditions)}; got {name!r}.")
-    task_ch, world_ch = conditions[name]
+    task_ch, world_ch = dict(conditions[name][0]), conditions[name][1]
+    if "clap_fraction" in task_ch:
+        a, b = task_ch.pop("clap_fraction")
+        T = config.test_task.steps
+        task_ch["clap_range"] = (max(1, round(a * T)), max(1, round(b * T)))
     task = config.test_task.replace(**task_ch)
     world = type(config.world).from_dict({**config.world.to_dict(), **world_ch}) if world_ch else config.world
     return task, world

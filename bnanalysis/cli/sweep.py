@@ -46,7 +46,7 @@ def register(sub) -> None:
     q = options.command(
         sub, "generalise", help="a campaign's final networks under other claps, several claps, noise, start boxes",
         description="Evaluates every finished run's final network (and the hand-made solver) of a campaign directory on "
-        "test sets of other conditions: claps outside 500..650, 2 and 3 claps, sensor and actuator noise, other start "
+        "test sets of other conditions: claps outside 500..650 (early 200..350, late 700..850, scaled with T), 2 and 3 claps, sensor and actuator noise, other start "
         "boxes, no perturbation. Writes generalisation.csv (one row per run and condition) and generalisation_summary.csv "
         "(one row per condition, with Clopper-Pearson and bootstrap 95 %% intervals).",
     )

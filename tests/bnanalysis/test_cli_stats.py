@@ -37,7 +37,7 @@ def test_sweep_and_generalise_commands(tmp_path, capsys):
     pd.testing.assert_frame_equal(pd.read_csv(out / "sweep.csv"), t)
     assert main(["generalise", str(out / "cells" / "speed=0.02"), "--out", str(tmp_path / "g"), "-q"]) == 0
     g = pd.read_csv(tmp_path / "g" / "generalisation_summary.csv")
-    assert "clap 200..350" in g["condition"].tolist() and (g["runs"] == 2).all()
+    assert "early clap (0.20-0.35 T)" in g["condition"].tolist() and (g["runs"] == 2).all()
     capsys.readouterr()
     assert main(["sweep", "--start-boxes", "0.1,0.2", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip().splitlines()

@@ -34,6 +34,8 @@ def test_generalisation_of_a_small_campaign(tmp_path):
         assert got == pytest.approx(np.median(e), abs=1e-12)
     s = summary.set_index("condition")
     assert s.loc["sensor noise 0.1", "solver_median_error"] != s.loc["test", "solver_median_error"]
+    assert condition_setting(cfg, "early clap (0.20-0.35 T)")[0].clap_range == (200, 350)
+    assert condition_setting(cfg.replace(schedule=paper_schedule((20, 30), (40, 60))), "late clap (0.70-0.85 T)")[0].clap_range == (42, 51)
     assert condition_setting(cfg, "2 claps")[0].n_claps == 2 and condition_setting(cfg, "both noises 0.1")[1].actuator_noise == 0.1
     with pytest.raises(ParameterError, match="'condition' parameter must be one of"):
         condition_setting(cfg, "on the moon")
