@@ -77,7 +77,7 @@ def test_analyze_recording(tmp_path, net_file, capsys):
     # a recording with another network is refused
     other = tmp_path / "other.json"
     save_network(random_network(20, 3, rng=5).with_roles(inputs=(0, 1, 2, 3, 4), outputs=(5, 6)), other)
-    assert main(["analyze", str(rec), "--network", str(other), "--out", str(out)]) == 2
+    assert main(["analyze", str(rec), "--network", str(other), "--out", str(tmp_path / "an-other")]) == 2
     assert "does not match" in capsys.readouterr().err
     assert main(["analyze", str(tmp_path / "nope.mcap"), "--out", str(out)]) == 2
 
