@@ -6,17 +6,36 @@ wheel, x7 (index 6) = right wheel.
 
 The light code maps sector k in 1..8 to 4 bits: the reflected Gray code ``k XOR (k >> 1)``
 (paper: "a Gray code of four variables"; which one is assumed) or the cyclic 4-bit Johnson code.
+
+Roles by name.  A coupling is a set of *roles* (``sound``, ``light``, ``left``, ``right`` here;
+``prox``, ``left``, ``right`` for :class:`ProxCoupling`), each played by one or more nodes.  Its
+node indices only mean something for one network: :func:`resolve_coupling` finds them in a network
+by *name*, never by the order of the lines of a file, from (in this order) an explicit role mapping
+(``--coupling FILE``, per-role options), the network's own recorded roles (the ``# bnrobotics:
+inputs/outputs`` comments of a ``.bnet``, ``inputs``/``outputs`` of a JSON network), or the default
+node names (:meth:`CouplingBase.default_names`: ``x1`` sound, ``x2..x5`` light, ``x6``/``x7`` wheels
+for the paper).  A network with none of these is refused with a message listing what is missing.
 """
 
 from __future__ import annotations
 
+import json
+import os
+import tomllib
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from itertools import product
+from pathlib import Path
+from typing import Any, ClassVar
 
 import numpy as np
 
 from logs.errors import ParameterError
 
-__all__ = ["Coupling", "LIGHT_CODES", "light_code_table"]
+__all__ = [
+    "Coupling", "CouplingBase", "ProxCoupling", "LIGHT_CODES", "light_code_table", "resolve_coupling",
+    "coupling_from_dict", "load_coupling_file", "parse_role_mapping",
+]
 
 #: The light encodings: sector k (1..8) -> integer whose 4 bits (MSB first) are clamped on the light nodes.
 LIGHT_CODES: dict[str, tuple[int, ...]] = {
@@ -35,9 +54,84 @@ def light_code_table(code: str, n_bits: int = 4) -> np.ndarray:
     return out
 
 
+class CouplingBase:
+    """What every coupling offers: named roles, their nodes, the input words, (de)serialisation.
+
+    A subclass declares :attr:`ROLES`, ``(role, width, "input" | "output", description)`` in the
+    order of the input word (inputs) and of the actuator commands (outputs), and implements
+    :meth:`role_nodes` and :meth:`with_role_nodes`.
+    """
+
+    ROLES: ClassVar[tuple[tuple[str, int, str, str], ...]] = ()
+    KIND: ClassVar[str] = ""
+
+    def role_nodes(self) -> dict[str, tuple[int, ...]]:
+        """Node indices of every role, in :attr:`ROLES` order."""
+        raise NotImplementedError
+
+    def with_role_nodes(self, nodes: Mapping[str, Sequence[int]]) -> CouplingBase:
+        """The same coupling (same encodings) with the roles played by other nodes."""
+        raise NotImplementedError
+
+    @property
+    def input_nodes(self) -> tuple[int, ...]:
+        """Input nodes in word order."""
+        rn = self.role_nodes()
+        return tuple(j for role, _, kind, _ in self.ROLES if kind == "input" for j in rn[role])
+
+    @property
+    def output_nodes(self) -> tuple[int, ...]:
+        """Output nodes (left wheel, right wheel)."""
+        rn = self.role_nodes()
+        return tuple(j for role, _, kind, _ in self.ROLES if kind == "output" for j in rn[role])
+
+    @classmethod
+    def role_names(cls) -> tuple[str, ...]:
+        """The roles, in order."""
+        return tuple(r for r, _, _, _ in cls.ROLES)
+
+    def default_names(self) -> dict[str, tuple[str, ...]]:
+        """The node names each role takes by default: ``x{i+1}`` for the default coupling's index i."""
+        return {role: tuple(f"x{j + 1}" for j in nodes) for role, nodes in type(self)().role_nodes().items()}
+
+    def node_names(self, names: Sequence[str]) -> dict[str, tuple[str, ...]]:
+        """The names of the nodes playing each role in a network with node ``names``."""
+        return {role: tuple(names[j] for j in nodes) for role, nodes in self.role_nodes().items()}
+
+    def _check_distinct(self) -> None:
+        nodes = self.input_nodes + self.output_nodes
+        if any(j < 0 for j in nodes):
+            raise ParameterError(f"The coupling's node indices must be non-negative; got {list(nodes)}.")
+        if len(set(nodes)) != len(nodes):
+            raise ParameterError(f"The coupling's input and output nodes must be distinct; got {list(nodes)}.")
+
+    def check(self, n_nodes: int) -> None:
+        """Raise ParameterError unless every coupled node exists in an ``n_nodes`` network."""
+        bad = [j for j in self.input_nodes + self.output_nodes if j >= n_nodes]
+        if bad:
+            raise ParameterError(
+                f"The coupling names nodes {bad} but the network has only {n_nodes} nodes (indices 0..{n_nodes - 1})."
+            )
+
+    def possible_words(self) -> list[tuple[int, ...]]:
+        """The input words the sensors can produce."""
+        raise NotImplementedError
+
+
 @dataclass(frozen=True, kw_only=True)
-class Coupling:
-    """Which network nodes the sensors clamp and which nodes drive the wheels (0-based indices)."""
+class Coupling(CouplingBase):
+    """Which network nodes the sensors clamp and which nodes drive the wheels (0-based indices).
+
+    Roles: ``sound`` (1 node), ``light`` (4 nodes, most significant bit first), ``left``, ``right``.
+    """
+
+    ROLES: ClassVar[tuple[tuple[str, int, str, str], ...]] = (
+        ("sound", 1, "input", "sound sensor: 1 only at a clap step"),
+        ("light", 4, "input", "light sector code, most significant bit first"),
+        ("left", 1, "output", "left wheel: 1 = on at speed v"),
+        ("right", 1, "output", "right wheel: 1 = on at speed v"),
+    )
+    KIND: ClassVar[str] = "light"
 
     sound: int = 0
     """Node clamped to the sound sensor (1 only at a clap step). Paper: x1."""
@@ -55,12 +149,17 @@ class Coupling:
         object.__setattr__(self, "light", tuple(int(j) for j in self.light))
         if len(self.light) != 4:
             raise ParameterError(f"The 'light' parameter must list 4 nodes; got {list(self.light)}.")
-        nodes = self.input_nodes + self.output_nodes
-        if any(j < 0 for j in nodes):
-            raise ParameterError(f"The coupling's node indices must be non-negative; got {list(nodes)}.")
-        if len(set(nodes)) != len(nodes):
-            raise ParameterError(f"The coupling's input and output nodes must be distinct; got {list(nodes)}.")
+        self._check_distinct()
         object.__setattr__(self, "_code", light_code_table(self.light_code))
+
+    def role_nodes(self) -> dict[str, tuple[int, ...]]:
+        """``{"sound": (i,), "light": (a, b, c, d), "left": (l,), "right": (r,)}``."""
+        return {"sound": (self.sound,), "light": self.light, "left": (self.left,), "right": (self.right,)}
+
+    def with_role_nodes(self, nodes: Mapping[str, Sequence[int]]) -> Coupling:
+        """A copy with other nodes for some roles (same light code)."""
+        rn = {**self.role_nodes(), **{k: tuple(v) for k, v in nodes.items()}}
+        return Coupling(sound=rn["sound"][0], light=rn["light"], left=rn["left"][0], right=rn["right"][0], light_code=self.light_code)
 
     @property
     def input_nodes(self) -> tuple[int, ...]:
@@ -77,14 +176,6 @@ class Coupling:
         """Light code table, shape (9, 4), uint8 (row k = sector k's bits, MSB first)."""
         return self._code
 
-    def check(self, n_nodes: int) -> None:
-        """Raise ParameterError unless every coupled node exists in an ``n_nodes`` network."""
-        bad = [j for j in self.input_nodes + self.output_nodes if j >= n_nodes]
-        if bad:
-            raise ParameterError(
-                f"The coupling names nodes {bad} but the network has only {n_nodes} nodes (indices 0..{n_nodes - 1})."
-            )
-
     def word(self, sound: int, sector: int) -> tuple[int, ...]:
         """The input word (sound bit, light bits) for a sensor reading."""
         return (int(sound), *(int(b) for b in self._code[sector]))
@@ -100,4 +191,201 @@ class Coupling:
     @classmethod
     def from_dict(cls, d: dict) -> Coupling:
         """Inverse of :meth:`to_dict`."""
-        return cls(**{k: (tuple(v) if k == "light" else v) for k, v in d.items()})
+        return cls(**{k: (tuple(v) if k == "light" else v) for k, v in d.items() if k != "kind"})
+
+
+@dataclass(frozen=True, kw_only=True)
+class ProxCoupling(CouplingBase):
+    """The coupling of the obstacle task: 8 proximity bits in, two wheels out (0-based indices).
+
+    Roles: ``prox`` (8 nodes, sensor prox1 first), ``left``, ``right``.  Default nodes (*assumed*,
+    the paper's convention of inputs first, then outputs): x1..x8 = prox1..prox8, x9 = left wheel,
+    x10 = right wheel.
+    """
+
+    ROLES: ClassVar[tuple[tuple[str, int, str, str], ...]] = (
+        ("prox", 8, "input", "IR proximity bits prox1..prox8: 1 = an obstacle within range"),
+        ("left", 1, "output", "left wheel: 1 = on at speed v"),
+        ("right", 1, "output", "right wheel: 1 = on at speed v"),
+    )
+    KIND: ClassVar[str] = "prox"
+
+    prox: tuple[int, ...] = (0, 1, 2, 3, 4, 5, 6, 7)
+    """Nodes clamped to the proximity bits prox1..prox8."""
+    left: int = 8
+    """Output node driving the left wheel."""
+    right: int = 9
+    """Output node driving the right wheel."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "prox", tuple(int(j) for j in self.prox))
+        if len(self.prox) != 8:
+            raise ParameterError(f"The 'prox' parameter must list 8 nodes; got {list(self.prox)}.")
+        self._check_distinct()
+
+    def role_nodes(self) -> dict[str, tuple[int, ...]]:
+        """``{"prox": (8 nodes), "left": (l,), "right": (r,)}``."""
+        return {"prox": self.prox, "left": (self.left,), "right": (self.right,)}
+
+    def with_role_nodes(self, nodes: Mapping[str, Sequence[int]]) -> ProxCoupling:
+        """A copy with other nodes for some roles."""
+        rn = {**self.role_nodes(), **{k: tuple(v) for k, v in nodes.items()}}
+        return ProxCoupling(prox=rn["prox"], left=rn["left"][0], right=rn["right"][0])
+
+    def word(self, bits: Sequence[int]) -> tuple[int, ...]:
+        """The input word of 8 proximity bits (prox1 first)."""
+        return tuple(int(b) for b in bits)
+
+    def possible_words(self) -> list[tuple[int, ...]]:
+        """Every 8-bit word (any combination of sensors can see an obstacle), in index order."""
+        return [tuple(w) for w in product((0, 1), repeat=8)]
+
+    def to_dict(self) -> dict:
+        """JSON-serialisable form."""
+        return {"kind": self.KIND, "prox": list(self.prox), "left": self.left, "right": self.right}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> ProxCoupling:
+        """Inverse of :meth:`to_dict`."""
+        return cls(**{k: (tuple(v) if k == "prox" else v) for k, v in d.items() if k != "kind"})
+
+
+_KINDS: dict[str, type[CouplingBase]] = {"light": Coupling, "prox": ProxCoupling}
+
+
+def coupling_from_dict(d: Mapping[str, Any]) -> CouplingBase:
+    """Rebuild a coupling of any kind from its :meth:`to_dict` (no ``kind``: the paper's :class:`Coupling`)."""
+    if not isinstance(d, Mapping):
+        raise ParameterError(f"A coupling must be a JSON object; got {type(d).__name__}.")
+    kind = d.get("kind", "light")
+    if kind not in _KINDS:
+        raise ParameterError(f"The coupling 'kind' must be one of {sorted(_KINDS)}; got {kind!r}.")
+    try:
+        return _KINDS[kind].from_dict(dict(d))
+    except TypeError as exc:
+        raise ParameterError(f"Invalid coupling: {exc}.") from None
+
+
+def parse_role_mapping(mapping: Mapping[str, Any], template: CouplingBase) -> dict[str, tuple[str, ...]]:
+    """Validate a role -> node name(s) mapping for ``template``'s roles.
+
+    A value is one name (``"x1"``), a list of names, or a string of names separated by commas or
+    blanks (``"x2,x3,x4,x5"``).  Unknown roles and wrong widths are errors naming the role.
+    """
+    widths = {r: w for r, w, _, _ in template.ROLES}
+    out: dict[str, tuple[str, ...]] = {}
+    for role, value in mapping.items():
+        if role in ("light_code", "kind"):
+            continue
+        if role not in widths:
+            raise ParameterError(f"The coupling role {role!r} is unknown; expected some of {list(widths)}.")
+        if isinstance(value, str):
+            names = tuple(v for v in value.replace(",", " ").split() if v)
+        elif isinstance(value, Sequence) and all(isinstance(v, str) for v in value):
+            names = tuple(value)
+        else:
+            raise ParameterError(f"The coupling role {role!r} must be a node name or a list of node names; got {value!r}.")
+        if len(names) != widths[role]:
+            raise ParameterError(f"The coupling role {role!r} takes {widths[role]} node name(s); got {list(names)}.")
+        out[role] = names
+    return out
+
+
+def load_coupling_file(path: str | os.PathLike) -> dict[str, Any]:
+    """Read a role mapping from a JSON or TOML file (by suffix), e.g. ``{"sound": "s", "light": ["a", "b", "c", "d"]}``.
+
+    The mapping may also sit under a ``coupling`` key.  Returns the raw mapping (validate it with
+    :func:`parse_role_mapping` or pass it to :func:`resolve_coupling`).
+    """
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise ParameterError(f"The 'coupling' file '{p}' cannot be read: {exc.strerror or exc}.") from None
+    toml = p.suffix.lower() == ".toml"
+    try:
+        d = tomllib.loads(text) if toml else json.loads(text)
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ParameterError(f"The 'coupling' file '{p}' is not valid {'TOML' if toml else 'JSON'}: {exc}.") from None
+    if isinstance(d, dict) and isinstance(d.get("coupling"), dict):
+        d = d["coupling"]
+    if not isinstance(d, dict):
+        raise ParameterError(f"The 'coupling' file '{p}' must hold an object mapping roles to node names; got {type(d).__name__}.")
+    return d
+
+
+def resolve_coupling(net, template: CouplingBase | None = None, mapping: Mapping[str, Any] | None = None) -> CouplingBase:
+    """The coupling of ``template``'s kind whose roles are played by ``net``'s nodes, found by *name*.
+
+    For each role, in this order: ``mapping`` (role -> node name(s)), else the network's recorded
+    roles (``net.inputs``/``net.outputs`` in role order, from the ``.bnet`` comments or the JSON),
+    else the default node names of the role (:meth:`CouplingBase.default_names`).  The order of
+    the nodes in the network (the lines of its file) never matters.
+
+    Parameters
+    ----------
+    net : BooleanNetwork
+    template : CouplingBase, default=Coupling()
+        The kind of coupling (and its encodings, e.g. the light code).
+    mapping : mapping of str to str or list of str, optional
+
+    Raises
+    ------
+    ParameterError
+        If a mapped name is not a node of ``net``, the recorded roles do not fit the coupling, or
+        a role has neither a mapping, a recorded role nor its default names in ``net`` (the
+        message lists every missing one).
+
+    Examples
+    --------
+    >>> from sim.network import BooleanNetwork
+    >>> names = ["x7", "x6", "x5", "x4", "x3", "x2", "x1"]
+    >>> net = BooleanNetwork([()] * 7, [[0]] * 7, names=names)
+    >>> c = resolve_coupling(net)
+    >>> c.sound, c.light, c.left, c.right
+    (6, (5, 4, 3, 2), 1, 0)
+    """
+    template = Coupling() if template is None else template
+    index = {name: i for i, name in enumerate(net.names)}
+    chosen: dict[str, tuple[int, ...]] = {}
+    if mapping:
+        for role, names in parse_role_mapping(mapping, template).items():
+            unknown = [v for v in names if v not in index]
+            if unknown:
+                raise ParameterError(
+                    f"The coupling maps role {role!r} to {list(names)}, but the network has no node named {unknown}."
+                )
+            chosen[role] = tuple(index[v] for v in names)
+    rest = [r for r in template.ROLES if r[0] not in chosen]
+    if rest and (net.inputs or net.outputs):
+        n_in = sum(w for _, w, k, _ in template.ROLES if k == "input")
+        n_out = sum(w for _, w, k, _ in template.ROLES if k == "output")
+        if len(net.inputs) != n_in or len(net.outputs) != n_out:
+            roles = ", ".join(f"{r} ({w})" for r, w, _, _ in template.ROLES)
+            raise ParameterError(
+                f"The network's recorded roles ({len(net.inputs)} inputs, {len(net.outputs)} outputs) do not fit this "
+                f"coupling ({n_in} inputs, {n_out} outputs: {roles}); map the roles by name (a coupling file or the per-role options)."
+            )
+        ins, outs = list(net.inputs), list(net.outputs)
+        for role, width, kind, _ in template.ROLES:
+            src = ins if kind == "input" else outs
+            nodes, src[:width] = tuple(src[:width]), []
+            chosen.setdefault(role, nodes)
+    elif rest:
+        defaults = template.default_names()
+        missing = []
+        for role, _, _, desc in rest:
+            names = defaults[role]
+            absent = [v for v in names if v not in index]
+            if absent:
+                missing.append(f"{role} ({desc}): {' '.join(absent)}")
+            else:
+                chosen[role] = tuple(index[v] for v in names)
+        if missing:
+            raise ParameterError(
+                "The network has no recorded input/output roles and lacks the default node names of the roles "
+                f"{'; '.join(missing)}; name its nodes with a coupling file (--coupling FILE) or the per-role options."
+            )
+    coupling = template.with_role_nodes(chosen)
+    coupling.check(net.n)
+    return coupling

@@ -14,7 +14,9 @@ each node's full ordered regulator list and the roles, making the round trip exa
     # bnrobotics: outputs = x6 x7
 
 Without these comments a node's regulators are the variables of its expression in order of first
-appearance.
+appearance, and the network has no recorded roles: the robot then finds its sensor and motor nodes
+by *name* (:func:`sim.coupling.resolve_coupling`), whatever the order of the lines.  A trailing
+``# comment`` after an expression is ignored, as BoolNet, pyboolnet and mpbn do.
 """
 
 from __future__ import annotations
@@ -292,6 +294,10 @@ def from_bnet(text: str) -> BooleanNetwork:
                 else:
                     roles[m.group("role")] = items
             continue
+        if "#" in line:  # a trailing comment (BoolNet, pyboolnet and mpbn accept it)
+            line = line.split("#", 1)[0].strip()
+            if not line:
+                continue
         if "," not in line:
             raise NetworkFormatError(f"Line {lineno}: expected 'target, expression'; got {raw.strip()!r}.")
         target, expr = (s.strip() for s in line.split(",", 1))

@@ -16,7 +16,7 @@ import numpy as np
 
 from logs.logfile import package_version
 from logs.run import RunWriter, read_run, step_rows
-from sim.coupling import Coupling
+from sim.coupling import Coupling, resolve_coupling
 from sim.kernel import simulate
 from sim.network import BooleanNetwork
 from sim.network_io import network_from_dict, network_to_dict
@@ -62,7 +62,7 @@ def record_run(
     summary : list of dict
         One per trial (see :func:`trial_summary`).
     """
-    coupling = coupling or Coupling()
+    coupling = coupling if coupling is not None else resolve_coupling(net)
     world = world or WorldConfig()
     task = task or TaskConfig()
     coupling.check(net.n)
@@ -73,6 +73,7 @@ def record_run(
         "world": world.to_dict(),
         "task": task.to_dict(),
         "coupling": coupling.to_dict(),
+        "roles": {role: list(names) for role, names in coupling.node_names(net.names).items()},
         "n_trials": len(specs),
         "steps": task.steps,
         "specs": [s.to_dict() for s in specs],
