@@ -25,6 +25,9 @@ class Trace:
     sound, left, right, score : ndarray of shape (n, T), dtype=uint8
     final_pose : ndarray of shape (n, 3), dtype=float64  (the pose after the last move)
     errors : ndarray of shape (n,), dtype=float64
+    sensors : ndarray of shape (n, T, S), dtype=uint8, or None
+        The sensor bits of a task with other sensors than the paper's (e.g. ``prox1..prox8`` of the
+        ``obstacles`` task, in coupling order); None for ``clap-light`` (``sector`` and ``sound`` say it all).
     """
 
     states: np.ndarray
@@ -36,6 +39,7 @@ class Trace:
     score: np.ndarray
     final_pose: np.ndarray
     errors: np.ndarray
+    sensors: np.ndarray | None = None
 
     @property
     def n_trials(self) -> int:
@@ -49,4 +53,8 @@ class Trace:
 
     def equals(self, other: Trace) -> bool:
         """Bit-for-bit equality of every array."""
-        return all(np.array_equal(getattr(self, f), getattr(other, f)) for f in self.__dataclass_fields__)
+        return all(
+            (getattr(self, f) is None and getattr(other, f) is None)
+            or (getattr(self, f) is not None and getattr(other, f) is not None and np.array_equal(getattr(self, f), getattr(other, f)))
+            for f in self.__dataclass_fields__
+        )

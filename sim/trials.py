@@ -12,7 +12,7 @@ step t are fixed in advance, and a trial of T steps sees the first T draws of a 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -74,14 +74,15 @@ class TrialSpec:
             raise ParameterError(f"The 'perturb_step' must be in 0..T = {steps} (0 = none); got {self.perturb_step}.")
 
 
-def make_trials(n: int, task: TaskConfig, n_nodes: int, seed: int) -> list[TrialSpec]:
+def make_trials(n: int, task: TaskConfig, n_nodes: int, seed: int, free: Callable[[float, float], bool] | None = None) -> list[TrialSpec]:
     """Draw ``n`` trial specs for ``task`` from ``seed``.
 
     Per trial, in this order, from its own child stream: x, y (uniform in ``task.start_box``),
     heading (uniform in [-pi, pi)), an N-bit random state (used when ``task.start_state ==
     'random'``, else zeros), one step per clap window, the perturbation step (uniform in 1..T) and
     angle (uniform in [-pi, pi]), and the noise seed.  Everything is drawn whatever the options,
-    so the poses of a set do not depend on them.
+    so the poses of a set do not depend on them.  With ``free`` (a task with obstacles), x and y
+    are drawn again from the same stream until ``free(x, y)`` holds (at most 10,000 tries).
     """
     if not isinstance(n, (int, np.integer)) or n < 1:
         raise ParameterError(f"The 'n' parameter (number of trials) must be a positive int; got {n!r}.")
@@ -91,6 +92,13 @@ def make_trials(n: int, task: TaskConfig, n_nodes: int, seed: int) -> list[Trial
         g = np.random.default_rng(child)
         x = float(g.uniform(x0, x1))
         y = float(g.uniform(y0, y1))
+        tries = 0
+        while free is not None and not free(x, y):
+            tries += 1
+            if tries > 10_000:
+                raise ParameterError(f"No free start position found in the 'start_box' {task.start_box} after 10,000 draws.")
+            x = float(g.uniform(x0, x1))
+            y = float(g.uniform(y0, y1))
         heading = float(g.uniform(-math.pi, math.pi))
         bits = g.integers(0, 2, size=n_nodes)
         state0 = tuple(int(b) for b in bits) if task.start_state == "random" else (0,) * n_nodes

@@ -1,0 +1,16 @@
+"""Tasks: each experiment is a definition (world elements, sensors, actuators, trials, score).
+
+``clap-light`` (:mod:`sim.tasks.clap_light`) is the paper's task and the default; ``obstacles``
+(:mod:`sim.tasks.obstacles`) is obstacle avoidance with the e-puck's 8 IR proximity sensors.  See
+:mod:`sim.tasks.api` for the API and the registry.
+"""
+
+from sim.tasks.api import DEFAULT_TASK, Actuator, Sensor, Task, get_task, register, task_from_dict, task_names, task_table
+from sim.tasks.clap_light import ClapLight
+from sim.tasks.obstacle_world import ObstacleArena
+from sim.tasks.obstacles import Obstacles
+
+__all__ = [
+    "DEFAULT_TASK", "Actuator", "Sensor", "Task", "get_task", "register", "task_from_dict", "task_names", "task_table",
+    "ClapLight", "ObstacleArena", "Obstacles",
+]

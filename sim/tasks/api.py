@@ -1,0 +1,239 @@
+"""The task API: a task is a definition, not a code path.
+
+A :class:`Task` bundles what a BN-robotics experiment needs besides the network:
+
+* its **world elements** (:meth:`Task.elements`: arena, light, obstacles, ground regions) and the
+  robot's physics (:attr:`Task.world`, a :class:`sim.world.WorldConfig`);
+* its **sensors** (:meth:`Task.sensors`: each a function of the pose and the world giving bits, with a
+  documented encoding and the *roles* it clamps; the roles are played by nodes found by name, see
+  :func:`sim.coupling.resolve_coupling`) and its **actuators** (:meth:`Task.actuators`);
+* its **trial distribution** (:attr:`Task.trials`, a :class:`sim.task.TaskConfig`, and
+  :meth:`Task.make_trials`);
+* its **per-step score and error** (:meth:`Task.score_doc`; the error of a trial is
+  ``1 - sum_p c_p S_p`` over its phases, :mod:`sim.scoring`).
+
+Each task has a readable reference runner (:meth:`Task.reference`) and a compiled batch kernel
+(:meth:`Task.simulate`, :meth:`Task.evaluate`) that share its physics functions and agree bit for bit.
+A task is stored as ``{"name": ..., "params": {...}}`` (:meth:`Task.to_dict`) in every recording and
+result, so a file alone re-runs it (:func:`task_from_dict`).  The registry (:func:`register`,
+:func:`get_task`, :func:`task_names`) lists the tasks by name; ``clap-light`` (the paper's) is the default.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any, ClassVar
+
+import numpy as np
+
+from logs.errors import ParameterError
+from sim.coupling import CouplingBase, resolve_coupling
+from sim.kernel import Evaluation, KernelNetwork
+from sim.network import BooleanNetwork
+from sim.task import TaskConfig
+from sim.trace import Trace
+from sim.trials import TrialBatch, TrialSpec
+from sim.world import WorldConfig
+
+__all__ = ["Sensor", "Actuator", "Task", "register", "get_task", "task_names", "task_table", "task_from_dict", "DEFAULT_TASK"]
+
+DEFAULT_TASK = "clap-light"
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """A sensor: the roles it clamps and how its reading becomes their bits."""
+
+    name: str
+    """Sensor name (also the log column(s) it fills)."""
+    roles: tuple[str, ...]
+    """Coupling roles whose nodes it clamps."""
+    bits: int
+    """Number of bits (nodes) it clamps."""
+    encoding: str
+    """What the bits mean."""
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """An actuator: the output role that drives it and what its bit does."""
+
+    name: str
+    role: str
+    encoding: str
+
+
+@dataclass(frozen=True, kw_only=True)
+class Task:
+    """Base class of the tasks (frozen; subclasses add their own world elements as fields).
+
+    Subclasses set :attr:`NAME`, :attr:`DESCRIPTION`, :attr:`COUPLING` and implement the runners.
+    """
+
+    NAME: ClassVar[str] = ""
+    DESCRIPTION: ClassVar[str] = ""
+    COUPLING: ClassVar[type[CouplingBase]] = CouplingBase
+    INCREMENTAL: ClassVar[bool] = False
+    """Whether :mod:`sim.incremental` (exact partial re-simulation) supports the task."""
+
+    world: WorldConfig
+    """The robot's physics (arena size, body, wheels, dt, noise)."""
+    trials: TaskConfig
+    """The trial distribution (T, claps, perturbation, start box and state) and the error weights."""
+    coupling: CouplingBase
+    """Which nodes play the sensor and motor roles (0-based indices for one network)."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.coupling, self.COUPLING):
+            raise ParameterError(
+                f"The task {self.NAME!r} needs a {self.COUPLING.__name__} coupling; got {type(self.coupling).__name__}."
+            )
+
+    # ------------------------------------------------------------------ definition
+    def sensors(self) -> tuple[Sensor, ...]:
+        """The sensors, in input-word order."""
+        raise NotImplementedError
+
+    def actuators(self) -> tuple[Actuator, ...]:
+        """The actuators (the wheels)."""
+        return (
+            Actuator("left", "left", "left wheel: 1 = on at speed v, 0 = stopped"),
+            Actuator("right", "right", "right wheel: 1 = on at speed v, 0 = stopped"),
+        )
+
+    def elements(self) -> dict[str, Any]:
+        """The world's elements: ``arena`` (x_min, y_min, x_max, y_max), ``light``, ``obstacles``, ``ground``."""
+        w = self.world
+        return {"arena": (0.0, 0.0, w.arena_size, w.arena_size), "light": None, "obstacles": [], "ground": []}
+
+    def score_doc(self) -> str:
+        """The per-step score and the trial error, in words."""
+        raise NotImplementedError
+
+    def params(self) -> dict[str, Any]:
+        """Everything that defines the task, JSON-serialisable (inverse: :meth:`from_params`)."""
+        return {"world": self.world.to_dict(), "trials": self.trials.to_dict(), "coupling": self.coupling.to_dict()}
+
+    @classmethod
+    def from_params(cls, params: Mapping[str, Any]) -> Task:
+        """The task from :meth:`params` (missing parts take the task's defaults)."""
+        from sim.coupling import coupling_from_dict
+
+        base = cls.default()
+        p = dict(params)
+        unknown = sorted(set(p) - set(base.params()))
+        if unknown:
+            raise ParameterError(f"Unknown parameters {unknown} of task {cls.NAME!r}; expected some of {sorted(base.params())}.")
+        kw = {
+            "world": WorldConfig.from_dict(p["world"]) if "world" in p else base.world,
+            "trials": TaskConfig.from_dict(p["trials"]) if "trials" in p else base.trials,
+            "coupling": coupling_from_dict(p["coupling"]) if "coupling" in p else base.coupling,
+        }
+        kw.update(cls._extra_from_params(p, base))
+        return cls(**kw)
+
+    @classmethod
+    def _extra_from_params(cls, params: Mapping[str, Any], base: Task) -> dict[str, Any]:
+        return {}
+
+    @classmethod
+    def default(cls) -> Task:
+        """The task with its documented defaults."""
+        raise NotImplementedError
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"name": NAME, "params": params()}``: what recordings and results store."""
+        return {"name": self.NAME, "params": self.params()}
+
+    def replace(self, **changes) -> Task:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def with_trials(self, trials: TaskConfig) -> Task:
+        """The same task with another trial distribution (a design phase)."""
+        return replace(self, trials=trials)
+
+    def for_network(self, net: BooleanNetwork, mapping: Mapping[str, Any] | None = None) -> Task:
+        """The task with its roles played by ``net``'s nodes, found by name (:func:`sim.coupling.resolve_coupling`)."""
+        return replace(self, coupling=resolve_coupling(net, self.coupling, mapping))
+
+    # ------------------------------------------------------------------ trials and runners
+    def make_trials(self, n: int, n_nodes: int, seed: int) -> list[TrialSpec]:
+        """Draw ``n`` trial specs of this task from ``seed`` (see :func:`sim.trials.make_trials`)."""
+        raise NotImplementedError
+
+    def batch(self, specs: Sequence[TrialSpec], n_nodes: int | None = None) -> TrialBatch:
+        """Pack specs for the kernel (T and the error weights of :attr:`trials`)."""
+        from sim.trials import batch_of
+
+        return batch_of(specs, self.trials.steps, self.world, self.trials.alpha, n_nodes)
+
+    def kernel_network(self, net: BooleanNetwork) -> KernelNetwork:
+        """``net`` in the kernel's form under this task's coupling (the clamped inputs are not free)."""
+        from sim.kernel import kernel_network
+
+        return kernel_network(net, self.coupling)
+
+    def simulate(self, net: BooleanNetwork, specs: Sequence[TrialSpec] | TrialBatch) -> Trace:
+        """Every trial with the compiled kernel, everything recorded."""
+        raise NotImplementedError
+
+    def reference(self, net: BooleanNetwork, specs: Sequence[TrialSpec]) -> Trace:
+        """Every trial with the readable reference runner (bit for bit :meth:`simulate`)."""
+        raise NotImplementedError
+
+    def evaluate(
+        self, kn: KernelNetwork, batch: TrialBatch, *, track_reads: bool = False, bound: float | None = None,
+        trials: np.ndarray | None = None, known_lb: float = 0.0,
+    ) -> Evaluation:
+        """Phase score sums and errors (see :func:`sim.kernel.evaluate` for the parameters)."""
+        raise NotImplementedError
+
+    def input_columns(self) -> tuple[str, ...]:
+        """Names of the per-step sensor columns the task logs beyond the paper's ``sector``/``sound``."""
+        return ()
+
+
+_REGISTRY: dict[str, type[Task]] = {}
+
+
+def register(cls: type[Task]) -> type[Task]:
+    """Add a task class to the registry under its :attr:`Task.NAME` (a class decorator)."""
+    if not cls.NAME:
+        raise ParameterError(f"A task class must set NAME; {cls.__name__} does not.")
+    _REGISTRY[cls.NAME] = cls
+    return cls
+
+
+def task_names() -> list[str]:
+    """The registered task names, the default first."""
+    return sorted(_REGISTRY, key=lambda n: (n != DEFAULT_TASK, n))
+
+
+def get_task(name: str = DEFAULT_TASK, params: Mapping[str, Any] | None = None) -> Task:
+    """The task ``name`` with its defaults, or with ``params`` (as :meth:`Task.params` writes them).
+
+    Raises
+    ------
+    ParameterError
+        If no task has that name (the message lists the known ones).
+    """
+    if name not in _REGISTRY:
+        raise ParameterError(f"The 'task' parameter must be one of {task_names()}; got {name!r}.")
+    cls = _REGISTRY[name]
+    return cls.default() if params is None else cls.from_params(params)
+
+
+def task_from_dict(d: Mapping[str, Any]) -> Task:
+    """The task stored as ``{"name": ..., "params": ...}`` by :meth:`Task.to_dict`."""
+    if not isinstance(d, Mapping) or "name" not in d:
+        raise ParameterError(f"A stored task must be an object with a 'name'; got {d!r}.")
+    return get_task(d["name"], d.get("params") or {})
+
+
+def task_table() -> list[tuple[str, str]]:
+    """``(name, one-line description)`` of every registered task, the default first (for ``bnrobot tasks``)."""
+    return [(n, _REGISTRY[n].DESCRIPTION) for n in task_names()]
+
+

@@ -1,0 +1,194 @@
+"""``obstacles``: obstacle avoidance with the e-puck's 8 IR proximity sensors.
+
+The standard evolutionary-robotics task "go straight, fast, away from obstacles" (Floreano and
+Mondada's fitness ``V (1 - sqrt(dv)) (1 - i)``; Braccini, Roli et al. use it for BN robots), adapted
+to binary wheels: with wheels that are either off or at speed v, ``V (1 - sqrt(dv))`` is 1 only when
+both wheels run (straight at full speed) and 0 otherwise, and ``1 - i`` (i = the strongest proximity
+reading) becomes "no proximity bit set".  So the per-step score is
+
+    s_t = 1  iff  both wheels are on, the move was not blocked, and no proximity bit was set at step t,
+
+and the trial error is ``E = 1 - sum_t s_t / T`` (one phase; no clap).  World, sensors and collisions:
+:mod:`sim.tasks.obstacle_world`.  Trials: start anywhere the body fits (uniform in the arena, drawn
+again until it overlaps nothing), heading uniform, BN state zeros, no perturbation by default.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from logs.errors import ParameterError
+from sim.coupling import ProxCoupling
+from sim.kernel import Evaluation, KernelNetwork
+from sim.network import BooleanNetwork
+from sim.scoring import errors_from_sums, phase_coefficients
+from sim.task import TaskConfig
+from sim.tasks.api import Sensor, Task, register
+from sim.tasks.obstacle_world import ObstacleArena, collides, prox_bits
+from sim.tasks.obstacles_kernel import run_obstacles
+from sim.trace import Trace
+from sim.trials import TrialBatch, TrialSpec, batch_of, make_trials, noise_arrays
+from sim.world import WorldConfig, heading_vector, move_cs, pivot_constants, turn
+
+__all__ = ["Obstacles", "obstacle_trials"]
+
+PROX_COLUMNS = tuple(f"prox{i}" for i in range(1, 9))
+
+
+def obstacle_trials(world: WorldConfig | None = None, *, steps: int = 1000) -> TaskConfig:
+    """The default trial distribution: T steps, no clap, no perturbation, start anywhere in the arena (*assumed*)."""
+    w = world or WorldConfig()
+    return TaskConfig(steps=steps, n_claps=0, perturb=False, start_box=(w.lo, w.hi, w.lo, w.hi))
+
+
+@register
+@dataclass(frozen=True, kw_only=True)
+class Obstacles(Task):
+    """Obstacle avoidance: go straight and fast, away from walls and obstacles."""
+
+    NAME: ClassVar[str] = "obstacles"
+    DESCRIPTION: ClassVar[str] = "obstacle avoidance: go straight, fast, away from walls and obstacles (8 IR proximity bits)"
+    COUPLING: ClassVar[type] = ProxCoupling
+    INCREMENTAL: ClassVar[bool] = False
+
+    world: WorldConfig = field(default_factory=WorldConfig)
+    trials: TaskConfig = field(default_factory=obstacle_trials)
+    coupling: ProxCoupling = field(default_factory=ProxCoupling)
+    arena: ObstacleArena = field(default_factory=ObstacleArena)
+    """The obstacles and the proximity sensors."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.world.sensor_noise > 0:
+            raise ParameterError(
+                f"The obstacles task has no light sensor, so 'sensor_noise' must be 0; got {self.world.sensor_noise}."
+            )
+        if self.trials.n_claps != 0:
+            raise ParameterError(f"The obstacles task has no clap: 'n_claps' must be 0; got {self.trials.n_claps}.")
+
+    @classmethod
+    def default(cls) -> Obstacles:
+        """The documented default layout and sensors."""
+        return cls()
+
+    @classmethod
+    def _extra_from_params(cls, params: Mapping[str, Any], base: Task) -> dict[str, Any]:
+        return {"arena": ObstacleArena.from_dict(params["arena"]) if "arena" in params else base.arena}
+
+    def params(self) -> dict[str, Any]:
+        """World, trials, coupling and the obstacle arena."""
+        return {**super().params(), "arena": self.arena.to_dict()}
+
+    def sensors(self) -> tuple[Sensor, ...]:
+        """The 8 proximity sensors."""
+        return tuple(
+            Sensor(f"prox{i + 1}", ("prox",), 1, f"e-puck ps{i} (axis {np.degrees(a):+.0f} deg from the heading): 1 when a wall or "
+                   f"obstacle is at most {self.arena.prox_range} m along its axis")
+            for i, a in enumerate(self.arena.prox_angles)
+        )
+
+    def elements(self) -> dict[str, Any]:
+        """The arena and the obstacles."""
+        obstacles = [{"box": list(b)} for b in self.arena.boxes] + [{"cylinder": list(c)} for c in self.arena.cylinders]
+        return {**super().elements(), "obstacles": obstacles}
+
+    def score_doc(self) -> str:
+        """Score and error in words."""
+        return ("s_t = 1 iff both wheels are on, the move was not blocked and no proximity bit was set at step t; "
+                "E = 1 - sum_t s_t / T")
+
+    def input_columns(self) -> tuple[str, ...]:
+        """``prox1..prox8``."""
+        return PROX_COLUMNS
+
+    def is_free(self, x: float, y: float) -> bool:
+        """Whether the body fits at (x, y) (no wall or obstacle overlapped)."""
+        a = self.arena
+        return not collides(x, y, self.world.body_radius, self.world.arena_size, a.box_array, a.cylinder_array)
+
+    def make_trials(self, n: int, n_nodes: int, seed: int) -> list[TrialSpec]:
+        """:func:`sim.trials.make_trials` with the start drawn again until the body fits."""
+        boxes, cyls = self.arena.box_array, self.arena.cylinder_array
+        r, size = self.world.body_radius, self.world.arena_size
+        return make_trials(n, self.trials, n_nodes, seed, free=lambda x, y: not collides(x, y, r, size, boxes, cyls))
+
+    # ------------------------------------------------------------------ runners
+    def simulate(self, net: BooleanNetwork, specs: Sequence[TrialSpec] | TrialBatch) -> Trace:
+        """Every trial with the compiled kernel (:mod:`sim.tasks.obstacles_kernel`)."""
+        batch = specs if isinstance(specs, TrialBatch) else self.batch(specs, net.n)
+        kn = self.kernel_network(net)
+        sums, _, _, _, rec = run_obstacles(kn, batch, self, record=True, track=False, bound=None)
+        r_states, r_pose, r_sensors, r_left, r_right, r_score, r_final = rec
+        zeros = np.zeros(r_left.shape, dtype=np.uint8)
+        return Trace(r_states, np.ascontiguousarray(r_pose[..., :3]), zeros, zeros.copy(), r_left, r_right, r_score,
+                     np.ascontiguousarray(r_final[:, :3]), errors_from_sums(sums, batch.coef), r_sensors)
+
+    def evaluate(
+        self, kn: KernelNetwork, batch: TrialBatch, *, track_reads: bool = False, bound: float | None = None,
+        trials: np.ndarray | None = None, known_lb: float = 0.0,
+    ) -> Evaluation:
+        """Phase score sums and errors, with read tracking and early rejection as :func:`sim.kernel.evaluate`."""
+        sums, simulated, rejected, reads, _ = run_obstacles(kn, batch, self, record=False, track=track_reads, bound=bound,
+                                                            trials=trials, known_lb=known_lb)
+        errors = None if (rejected or trials is not None) else errors_from_sums(sums, batch.coef)
+        return Evaluation(errors, sums, reads if track_reads else None, bool(rejected), int(simulated))
+
+    def reference(self, net: BooleanNetwork, specs: Sequence[TrialSpec]) -> Trace:
+        """The readable reference: one trial, one step at a time, with :meth:`BooleanNetwork.step`.
+
+        Each step: perturb (if it is the step), read the 8 proximity bits at the pose, clamp them,
+        update the other nodes synchronously, read the wheels of the new state, try the move, keep it
+        unless the body would overlap a wall or an obstacle, score.
+        """
+        w, a, cp = self.world, self.arena, self.coupling
+        self.coupling.check(net.n)
+        T, N, n = self.trials.steps, net.n, len(specs)
+        boxes, cyls, sens = a.box_array, a.cylinder_array, a.sensor_array
+        states = np.zeros((n, T, N), dtype=np.uint8)
+        pose = np.zeros((n, T, 3))
+        sensors = np.zeros((n, T, 8), dtype=np.uint8)
+        left = np.zeros((n, T), dtype=np.uint8)
+        right = np.zeros((n, T), dtype=np.uint8)
+        score = np.zeros((n, T), dtype=np.uint8)
+        final = np.zeros((n, 3))
+        sums = np.zeros((n, 1), dtype=np.int64)
+        inf = float("inf")
+        for j, spec in enumerate(specs):
+            spec.check(N, T)
+            _, factor = noise_arrays(spec.noise_seed, T, w)
+            x, y, theta = spec.x, spec.y, spec.heading
+            c, s = heading_vector(theta)
+            state = np.array(spec.state0, dtype=bool)
+            bits = np.zeros(8, dtype=np.uint8)
+            for t in range(1, T + 1):
+                if t == spec.perturb_step:
+                    theta = turn(theta, spec.perturb_angle)
+                    c, s = heading_vector(theta)
+                pose[j, t - 1] = (x, y, theta)
+                near = prox_bits(x, y, c, s, sens, a.sensor_offset, a.prox_range, w.arena_size, boxes, cyls, bits) > 0
+                sensors[j, t - 1] = bits
+                state = net.step(state, dict(zip(cp.prox, (int(b) for b in bits))))
+                lft, rgt = int(state[cp.left]), int(state[cp.right])
+                vl = w.speed * factor[t - 1, 0] if lft else 0.0
+                vr = w.speed * factor[t - 1, 1] if rgt else 0.0
+                pc = pivot_constants(vl, vr, w.dt, w.wheel_base) if vl != vr else (0.0, 0.0, 1.0, 0.0, 1.0, 0.0)
+                nx, ny, nth, nc, ns = move_cs(x, y, theta, c, s, vl, vr, w.dt, *pc, -inf, inf)
+                blocked = collides(nx, ny, w.body_radius, w.arena_size, boxes, cyls)
+                if not blocked:
+                    x, y, theta, c, s = nx, ny, nth, nc, ns
+                ok = lft == 1 and rgt == 1 and not blocked and not near
+                states[j, t - 1] = state
+                left[j, t - 1], right[j, t - 1], score[j, t - 1] = lft, rgt, int(ok)
+                sums[j, 0] += int(ok)
+            final[j] = (x, y, theta)
+        coef = np.array([phase_coefficients((), T, self.trials.alpha)] * n).reshape(n, 1)
+        zeros = np.zeros((n, T), dtype=np.uint8)
+        return Trace(states, pose, zeros, zeros.copy(), left, right, score, final, errors_from_sums(sums, coef), sensors)
+
+    def batch(self, specs: Sequence[TrialSpec], n_nodes: int | None = None) -> TrialBatch:
+        """Pack specs for the kernel."""
+        return batch_of(specs, self.trials.steps, self.world, self.trials.alpha, n_nodes)
