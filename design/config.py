@@ -3,6 +3,11 @@
 Paper defaults: a random N = 20, K = 3 network; 5,000 iterations with T = 500 and no clap, then
 20,000 iterations with T = 1000 and the clap; 30 training specs; 100 test specs.  A configuration
 can be saved and loaded as JSON or TOML (``bnrobot design --config FILE``).
+
+The task (``task``, default ``clap-light``; its extra parameters, e.g. the obstacle layout, in
+``task_params``) decides the physics, the sensors and the score; :meth:`DesignConfig.task_def` gives
+the :class:`sim.tasks.Task` of a phase.  :func:`task_config` makes the configuration of any task
+(the paper's two phases for ``clap-light``, one phase of ``iterations`` for the others).
 """
 
 from __future__ import annotations
@@ -14,11 +19,12 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 from logs.errors import ParameterError, check_range
-from sim.coupling import Coupling
+from sim.coupling import Coupling, CouplingBase, coupling_from_dict
 from sim.task import TaskConfig
+from sim.tasks import DEFAULT_TASK, Task, get_task
 from sim.world import WorldConfig
 
-__all__ = ["Phase", "DesignConfig", "paper_schedule", "load_config"]
+__all__ = ["Phase", "DesignConfig", "paper_schedule", "load_config", "task_config"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -68,8 +74,12 @@ class DesignConfig:
     """Seed of the training and test sets (shared by every run of a campaign)."""
     world: WorldConfig = field(default_factory=WorldConfig)
     """Physics and noise."""
-    coupling: Coupling = field(default_factory=Coupling)
-    """Sensor/actuator coupling."""
+    coupling: CouplingBase = field(default_factory=Coupling)
+    """Sensor/actuator coupling (of the task's kind: :class:`Coupling` for clap-light, :class:`ProxCoupling` for obstacles)."""
+    task: str = DEFAULT_TASK
+    """The task's name (``bnrobot tasks`` lists them). Paper: clap-light."""
+    task_params: dict = field(default_factory=dict)
+    """The task's own parameters beyond world, trials and coupling (e.g. ``arena`` of obstacles); {} = defaults."""
     shortcuts: bool = True
     """Use the exact shortcuts (skip flips of unread entries, early rejection); results are identical."""
     method: str = "descent"
@@ -108,6 +118,17 @@ class DesignConfig:
             raise ParameterError(
                 f"The coupling uses nodes up to index {max(nodes)} but 'n_nodes' is {self.n_nodes}."
             )
+        object.__setattr__(self, "task_params", dict(self.task_params))
+        for p in self.schedule:
+            self.task_def(p.task)  # validates the task, its parameters and each phase's trials
+
+    def task_def(self, trials: TaskConfig | None = None) -> Task:
+        """The task of a phase (default: the last phase's trials) with this configuration's world and coupling."""
+        params = {
+            **self.task_params, "world": self.world.to_dict(), "trials": (trials or self.test_task).to_dict(),
+            "coupling": self.coupling.to_dict(),
+        }
+        return get_task(self.task, params)
 
     @property
     def test_task(self) -> TaskConfig:
@@ -148,7 +169,7 @@ class DesignConfig:
         if "world" in d:
             d["world"] = WorldConfig.from_dict(d["world"])
         if "coupling" in d:
-            d["coupling"] = Coupling.from_dict(d["coupling"])
+            d["coupling"] = coupling_from_dict(d["coupling"])
         try:
             return cls(**d)
         except TypeError as exc:
@@ -167,3 +188,23 @@ def load_config(path: str | os.PathLike) -> DesignConfig:
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ParameterError(f"The 'config' file '{p}' is not valid {'TOML' if p.suffix.lower() == '.toml' else 'JSON'}: {exc}.") from None
     return DesignConfig.from_dict(d)
+
+
+def task_config(task: str = DEFAULT_TASK, *, iterations: int | None = None, steps: int | None = None, **changes) -> DesignConfig:
+    """The design configuration of a task with its default coupling and trials.
+
+    ``clap-light``: the paper's two phases; ``iterations``, when given, is the whole schedule split as
+    the paper's 1:4, ``steps`` the T of the second phase (the first phase's is half).  Any other task: one phase of ``iterations`` (default
+    5,000) on its own trial distribution (``steps`` = T when given), so ``iterations`` is the whole schedule.
+    """
+    tdef = get_task(task)
+    if task == "clap-light":
+        it = (5000, 20000) if iterations is None else (iterations // 5, iterations - iterations // 5)
+        st = (500, 1000) if steps is None else (max(1, steps // 2), steps)
+        changes.setdefault("schedule", paper_schedule(it, st))
+        return DesignConfig(task=task, **changes)
+    trials = tdef.trials if steps is None else tdef.trials.replace(steps=steps)
+    changes.setdefault("schedule", (Phase(iterations=5000 if iterations is None else iterations, task=trials),))
+    changes.setdefault("coupling", tdef.coupling)
+    changes.setdefault("n_nodes", 20)
+    return DesignConfig(task=task, **changes)

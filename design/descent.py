@@ -32,7 +32,6 @@ from design.evaluator import REJECTED_EARLY, FlipEvaluator
 from design.objective import TrialSets, make_sets
 from sim.kernel import kernel_network
 from sim.network import BooleanNetwork, random_network
-from sim.trials import batch_of
 
 __all__ = ["Callback", "DescentResult", "ITERATION_DTYPE", "run_descent", "initial_network", "run_streams"]
 
@@ -156,9 +155,10 @@ def run_descent(
     net0 = network if network is not None else initial_network(config, seed)
     c.check(net0.n)
     if sets is None:
-        sets = [make_sets(p.task, net0.n, config.set_seed, config.n_train, 0) for p in config.schedule]
+        sets = [make_sets(p.task, net0.n, config.set_seed, config.n_train, 0, task_def=config.task_def(p.task)) for p in config.schedule]
     _, moves = run_streams(seed)
-    ev = FlipEvaluator(kernel_network(net0, c), c, config.world, shortcuts=config.shortcuts)
+    tdef = config.task_def()
+    ev = FlipEvaluator(kernel_network(net0, c), c, config.world, shortcuts=config.shortcuts, task=None if tdef.INCREMENTAL else tdef)
     free = ev.kn.free
     sizes = 1 << ev.kn.k
     n = net0.n
@@ -171,7 +171,7 @@ def run_descent(
     method = config.method
     best_tables, best_regs, best_error, stale = ev.kn.tables.copy(), ev.kn.regs.copy(), np.inf, 0
     for pi, phase in enumerate(config.schedule):
-        batch = batch_of(sets[pi].train, phase.task.steps, config.world, phase.task.alpha, n)
+        batch = config.task_def(phase.task).batch(sets[pi].train, n)
         starts.append(ev.set_batch(batch))
         best_tables, best_regs, best_error, stale = ev.kn.tables.copy(), ev.kn.regs.copy(), ev.error, 0
         for cb in callbacks:

@@ -64,9 +64,12 @@ class FlipEvaluator:
         The starting network (copied; the copy's ``tables`` and ``regs`` are edited in place).
     coupling, world : the robot's coupling and physics.
     shortcuts : bool, default=True
+    task : sim.tasks.Task, optional
+        The task whose kernel evaluates (default: the paper's, :func:`sim.kernel.evaluate`).  Tasks
+        without exact partial re-simulation (``Task.INCREMENTAL`` false) use the read-set shortcut only.
     """
 
-    def __init__(self, kn: KernelNetwork, coupling: Coupling, world: WorldConfig, *, shortcuts: bool = True) -> None:
+    def __init__(self, kn: KernelNetwork, coupling: Coupling, world: WorldConfig, *, shortcuts: bool = True, task=None) -> None:
         self.kn = KernelNetwork(np.array(kn.regs), kn.k, np.array(kn.tables), kn.free)
         self.coupling = coupling
         self.world = world
@@ -82,18 +85,25 @@ class FlipEvaluator:
         self._masks: np.ndarray | None = None
         self._scratch: tuple | None = None
         self._pending: _Pending | None = None
+        self.task = task
+        self._incremental = task is None or task.INCREMENTAL
+
+    def _evaluate(self, **kw):
+        if self.task is None or self.task.INCREMENTAL:
+            return evaluate(self.kn, self.batch, self.coupling, self.world, **kw)
+        return self.task.evaluate(self.kn, self.batch, **kw)
 
     def set_batch(self, batch: TrialBatch) -> float:
         """Switch to a new training batch (a phase change) and re-evaluate the current network."""
         self.batch = batch
         self._ref = None
-        if self.shortcuts and batch.n <= inc.MAX_TRIALS:
+        if self.shortcuts and self._incremental and batch.n <= inc.MAX_TRIALS:
             self._reference()
             self.trial_errors = errors_from_sums(self._ref.sums, batch.coef)
             self.error = float(np.mean(self.trial_errors))
             self._count(batch.n * batch.steps)
             return self.error
-        ev = evaluate(self.kn, batch, self.coupling, self.world, track_reads=self.shortcuts)
+        ev = self._evaluate(track_reads=self.shortcuts)
         self._count(ev.steps_simulated)
         self.trial_errors, self.sums, self.reads = ev.errors, ev.sums, ev.reads
         self.error = ev.mean_error
@@ -161,10 +171,7 @@ class FlipEvaluator:
             keep = np.ones(self.batch.n, dtype=bool)
             keep[affected] = False
             known = float(self.trial_errors[keep].sum())
-        ev = evaluate(
-            self.kn, self.batch, self.coupling, self.world,
-            track_reads=True, bound=threshold, trials=affected, known_lb=known,
-        )
+        ev = self._evaluate(track_reads=True, bound=threshold, trials=affected, known_lb=known)
         self._count(ev.steps_simulated)
         if ev.rejected:
             return REJECTED_EARLY, float("nan")
@@ -180,7 +187,7 @@ class FlipEvaluator:
         return EVALUATED, p.error
 
     def _full(self, p: _Pending) -> tuple[int, float]:
-        ev = evaluate(self.kn, self.batch, self.coupling, self.world)
+        ev = self._evaluate()
         self._count(ev.steps_simulated)
         p.trials, p.error = ev.errors, ev.mean_error
         return EVALUATED, p.error

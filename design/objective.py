@@ -69,8 +69,12 @@ class TrialSets:
         )
 
 
-def make_sets(task: TaskConfig, n_nodes: int, set_seed: int, n_train: int = 30, n_test: int = 100) -> TrialSets:
+def make_sets(task: TaskConfig, n_nodes: int, set_seed: int, n_train: int = 30, n_test: int = 100, *, task_def=None) -> TrialSets:
     """Draw the training and test sets of ``task`` from ``set_seed``.
+
+    With ``task_def`` (a :class:`sim.tasks.Task` whose trials are ``task``) the specs are drawn by
+    its :meth:`~sim.tasks.Task.make_trials` (e.g. starts clear of the obstacles); the paper's task
+    draws exactly what :func:`sim.trials.make_trials` draws.
 
     Raises
     ------
@@ -82,8 +86,10 @@ def make_sets(task: TaskConfig, n_nodes: int, set_seed: int, n_train: int = 30, 
     if not isinstance(n_test, (int, np.integer)) or n_test < 0:
         raise ParameterError(f"The 'n_test' parameter (test set size) must be at least 0; got {n_test!r}.")
     s_train, s_test = set_seeds(set_seed)
-    train = tuple(make_trials(n_train, task, n_nodes, s_train))
-    test = tuple(make_trials(n_test, task, n_nodes, s_test)) if n_test else ()
+    draw = (lambda n, seed: make_trials(n, task, n_nodes, seed)) if task_def is None else (
+        lambda n, seed: task_def.with_trials(task).make_trials(n, n_nodes, seed))
+    train = tuple(draw(n_train, s_train))
+    test = tuple(draw(n_test, s_test)) if n_test else ()
     return TrialSets(task, train, test, int(set_seed))
 
 
@@ -95,7 +101,17 @@ def trial_errors(
     coupling: Coupling | None = None,
     world: WorldConfig | None = None,
 ) -> np.ndarray:
-    """Error E of every trial, float64 array of shape (n,), computed with the kernel."""
+    """Error E of every trial, float64 array of shape (n,), computed with the kernel.
+
+    ``task`` is a :class:`TaskConfig` (the paper's task) or a whole :class:`sim.tasks.Task`.
+    """
+    from sim.tasks import Task
+
+    if isinstance(task, Task):
+        tdef = task if coupling is None else task.replace(coupling=coupling)
+        kn = net if isinstance(net, KernelNetwork) else tdef.kernel_network(net)
+        batch = specs if isinstance(specs, TrialBatch) else tdef.batch(specs, kn.n)
+        return tdef.evaluate(kn, batch).errors
     coupling = coupling or Coupling()
     world = world or WorldConfig()
     kn = net if isinstance(net, KernelNetwork) else kernel_network(net, coupling)

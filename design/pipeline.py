@@ -5,6 +5,10 @@ network), ``initial_network.json``, ``train.mcap`` and ``test.mcap`` (the final 
 test trials, recorded in the run format), ``sets.json`` (the trial specs) and ``result.json`` (seed,
 per-trial training and test errors, medians, timing, the share of simulation the shortcuts saved).
 ``result.json`` is written last: its presence marks the run complete (campaigns resume on it).
+It names the task and its parameters (``task``: ``{"name", "params"}``, the last phase's), the initial
+network's error on the final training set (``initial_train_error``) beside the final one
+(``train_error``), and the whole configuration (``config``), so :func:`rerun_result` re-runs the
+design from the file alone.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from logs.logfile import package_version
 from sim.network_io import save_network
 from sim.recording import record_run
 
-__all__ = ["design_sets", "design_run", "RESULT_FILE", "load_result"]
+__all__ = ["design_sets", "design_run", "RESULT_FILE", "load_result", "rerun_result"]
 
 RESULT_FILE = "result.json"
 
@@ -36,7 +40,7 @@ def design_sets(config: DesignConfig) -> list[TrialSets]:
     """The trial sets of every phase (the last one with the test set), drawn from ``config.set_seed``."""
     last = len(config.schedule) - 1
     return [
-        make_sets(p.task, config.n_nodes, config.set_seed, config.n_train, config.n_test if i == last else 0)
+        make_sets(p.task, config.n_nodes, config.set_seed, config.n_train, config.n_test if i == last else 0, task_def=config.task_def(p.task))
         for i, p in enumerate(config.schedule)
     ]
 
@@ -64,27 +68,26 @@ def design_run(
         raise
     elapsed = time.perf_counter() - t0
     final_sets = sets[-1]
-    task = config.test_task
-    test_err = (
-        trial_errors(res.network, final_sets.test, task=task, coupling=config.coupling, world=config.world)
-        if final_sets.test
-        else np.zeros(0)
-    )
+    task = config.task_def(config.test_task)
+    test_err = trial_errors(res.network, final_sets.test, task=task) if final_sets.test else np.zeros(0)
+    initial_err = trial_errors(res.initial_network, final_sets.train, task=task)
     save_network(res.network, out / "network.json")
     save_network(res.network, out / "network.bnet")
     save_network(res.initial_network, out / "initial_network.json")
     atomic_write_text(out / "sets.json", json.dumps([s.to_dict() for s in sets]))
     if record:
         meta = {"design_seed": int(seed), "run": run_id, "set": "train"}
-        record_run(res.network, final_sets.train, out / "train.mcap", coupling=config.coupling, world=config.world,
+        record_run(res.network, final_sets.train, out / "train.mcap", coupling=config.coupling,
                    task=task, seed=config.set_seed, extra_meta=meta, overwrite=True)
         if final_sets.test:
-            record_run(res.network, final_sets.test, out / "test.mcap", coupling=config.coupling, world=config.world,
+            record_run(res.network, final_sets.test, out / "test.mcap", coupling=config.coupling,
                        task=task, seed=config.set_seed, extra_meta={**meta, "set": "test"}, overwrite=True)
     result = {
         "run": run_id,
         "seed": int(seed),
         "package_version": package_version(),
+        "task": task.to_dict(),
+        "initial_train_error": float(np.mean(initial_err)),
         "train_error": float(res.error),
         "train_errors": [float(e) for e in res.train_errors],
         "test_errors": [float(e) for e in test_err],
@@ -113,3 +116,21 @@ def load_result(run_dir: str | os.PathLike) -> dict | None:
         return json.loads(p.read_text())
     except (OSError, json.JSONDecodeError):
         return None
+
+
+def rerun_result(result: dict | str | os.PathLike, out: str | os.PathLike, **kwargs) -> dict:
+    """Design again, into ``out``, the run a ``result.json`` (a dict, the file or its run directory) describes.
+
+    The configuration (task and its parameters included) and the seed come from the result alone;
+    the outcome is identical (same network, same errors).
+    """
+    if not isinstance(result, dict):
+        p = Path(result)
+        p = p / RESULT_FILE if p.is_dir() else p
+        try:
+            result = json.loads(p.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            from logs.errors import ParameterError
+
+            raise ParameterError(f"The 'result' file '{p}' cannot be read as JSON: {exc}.") from None
+    return design_run(DesignConfig.from_dict(result["config"]), int(result["seed"]), out, run_id=result.get("run"), **kwargs)

@@ -497,6 +497,26 @@ class RunWriter:
         self._log.write_message(TRIALS_TOPIC, json_dumps(dict(row), name="row").encode())
         self._trials += 1
 
+    def write_table(self, topic: str, block: np.ndarray, *, schema_name: str = "bnrobotics.Table") -> None:
+        """Write rows of a task's extra per-step table (e.g. ``/sensors``), created on first use.
+
+        Parameters
+        ----------
+        topic : str
+            The channel, starting with ``/`` (not one of the run's own channels).
+        block : ndarray of shape (n,), structured with a ``step`` field
+            The rows; split into messages of at most ``block_size`` rows, stamped ``step * dt``.
+        """
+        if topic in (META_TOPIC, NETWORK_TOPIC, STEPS_TOPIC, TRIALS_TOPIC, SCENE_TOPIC):
+            raise ParameterError(f"The 'topic' parameter must not name a channel of the run itself; got {topic!r}.")
+        if not isinstance(block, np.ndarray) or block.ndim != 1 or block.dtype.names is None or "step" not in block.dtype.names:
+            raise ParameterError("The 'block' parameter must be a one-dimensional structured array with a 'step' field.")
+        if not self._log.has_channel(topic):
+            self._log.add_table(topic, block.dtype, schema_name=schema_name)
+        for start in range(0, len(block), self.block_size):
+            sub = block[start : start + self.block_size]
+            self._log.write_block(topic, sub, log_time=int(sub["step"][0]) * self.dt_ns)
+
     def flush(self) -> None:
         """Finish the chunk in progress and hand it to the operating system."""
         self._log.flush()

@@ -3,6 +3,11 @@
 The recording holds everything needed to re-run and analyse it: the network, the world, task and
 coupling configurations, every trial spec, the seed and the package version in ``/meta``, and
 every step of every trial.  :func:`rerun_recording` rebuilds the trials from a recording alone.
+
+``/meta`` names the task (``task_name``, default ``clap-light``) and stores its parameters
+(``task_params``, :meth:`sim.tasks.Task.params`) and the node names playing each role (``roles``);
+a task with sensors beyond the paper's sound and light (``obstacles``: ``prox1..prox8``) also writes
+them per step on the ``/sensors`` table (:data:`SENSORS_TOPIC`, read back by :func:`read_sensors`).
 """
 
 from __future__ import annotations
@@ -14,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from logs.logfile import package_version
+from logs.logfile import package_version, read_log
 from logs.run import RunWriter, read_run, step_rows
-from sim.coupling import Coupling, resolve_coupling
+from sim.coupling import Coupling, CouplingBase, coupling_from_dict, resolve_coupling
 from sim.kernel import simulate
 from sim.network import BooleanNetwork
 from sim.network_io import network_from_dict, network_to_dict
@@ -25,7 +30,24 @@ from sim.trace import Trace
 from sim.trials import TrialSpec
 from sim.world import WorldConfig
 
-__all__ = ["record_run", "trial_summary", "config_from_meta", "rerun_recording"]
+__all__ = ["record_run", "trial_summary", "config_from_meta", "rerun_recording", "task_from_meta", "read_sensors", "SENSORS_TOPIC"]
+
+SENSORS_TOPIC = "/sensors"
+"""Per-step sensor bits of tasks with more sensors than the paper's (columns ``trial, step`` and the task's)."""
+
+
+def _task_of(net: BooleanNetwork, task, world: WorldConfig | None, coupling: CouplingBase | None):
+    """The task definition of a recording: a :class:`sim.tasks.Task`, or the paper's task from the three configs."""
+    from sim.tasks import ClapLight, Task
+
+    if isinstance(task, Task):
+        if world is not None:
+            task = task.replace(world=world)
+        return task.replace(coupling=coupling if coupling is not None else resolve_coupling(net, task.coupling))
+    return ClapLight(
+        world=world or WorldConfig(), trials=task or TaskConfig(),
+        coupling=coupling if coupling is not None else resolve_coupling(net),
+    )
 
 
 def trial_summary(trace: Trace, specs: Sequence[TrialSpec]) -> list[dict[str, Any]]:
@@ -45,9 +67,9 @@ def record_run(
     specs: Sequence[TrialSpec],
     path: str | os.PathLike,
     *,
-    coupling: Coupling | None = None,
+    coupling: CouplingBase | None = None,
     world: WorldConfig | None = None,
-    task: TaskConfig | None = None,
+    task=None,
     seed: int | None = None,
     extra_meta: dict | None = None,
     overwrite: bool = False,
@@ -56,39 +78,60 @@ def record_run(
 ) -> tuple[Path, list[dict[str, Any]]]:
     """Simulate ``specs`` with the kernel and record every step to ``path``.
 
+    Parameters
+    ----------
+    task : TaskConfig or sim.tasks.Task, optional
+        A :class:`TaskConfig` (the paper's task with that trial distribution; default the paper's) or
+        a whole task definition (its world and coupling are used unless ``world``/``coupling`` are given).
+    coupling : optional
+        Default: the roles found in ``net`` by name (:func:`sim.coupling.resolve_coupling`).
+
     Returns
     -------
     path : Path
     summary : list of dict
         One per trial (see :func:`trial_summary`).
     """
-    coupling = coupling if coupling is not None else resolve_coupling(net)
-    world = world or WorldConfig()
-    task = task or TaskConfig()
+    tdef = _task_of(net, task, world, coupling)
+    coupling, world, trials = tdef.coupling, tdef.world, tdef.trials
     coupling.check(net.n)
+    columns = tdef.input_columns()
     meta = {
         "kind": "bnrobotics.run",
         "package_version": package_version(),
         "seed": seed,
         "world": world.to_dict(),
-        "task": task.to_dict(),
+        "task": trials.to_dict(),
         "coupling": coupling.to_dict(),
+        "task_name": tdef.NAME,
+        "task_params": tdef.params(),
         "roles": {role: list(names) for role, names in coupling.node_names(net.names).items()},
+        "sensor_columns": list(columns),
         "n_trials": len(specs),
-        "steps": task.steps,
+        "steps": trials.steps,
         "specs": [s.to_dict() for s in specs],
         **(extra_meta or {}),
     }
+    sensor_dtype = np.dtype([("trial", "<u4"), ("step", "<u4"), *((c, "u1") for c in columns)])
     summary: list[dict[str, Any]] = []
+    elements = tdef.elements()
     with RunWriter(
         path, meta=meta, network=network_to_dict(net), n_nodes=net.n, dt=world.dt, overwrite=overwrite,
-        arena=(0.0, 0.0, world.arena_size, world.arena_size), light=(world.light_x, world.light_y),
+        arena=(0.0, 0.0, world.arena_size, world.arena_size), light=elements.get("light"),
     ) as w:
         for b0 in range(0, len(specs), trials_per_block):
             chunk = list(specs[b0 : b0 + trials_per_block])
-            tr = simulate(net, chunk, coupling=coupling, world=world, task=task)
+            tr = tdef.simulate(net, chunk)
             ids = np.arange(b0, b0 + len(chunk))
             w.write_steps(step_rows(tr.states, tr.pose, tr.sector, tr.sound, tr.left, tr.right, tr.score, trials=ids))
+            if columns:
+                n, T = tr.left.shape
+                rows = np.zeros(n * T, sensor_dtype)
+                rows["trial"] = np.repeat(ids, T)
+                rows["step"] = np.tile(np.arange(1, T + 1), n)
+                for b, c in enumerate(columns):
+                    rows[c] = tr.sensors[:, :, b].reshape(-1)
+                w.write_table(SENSORS_TOPIC, rows, schema_name="bnrobotics.Sensors")
             for j, (spec, row) in enumerate(zip(chunk, trial_summary(tr, chunk))):
                 w.write_trial(
                     {
@@ -115,19 +158,38 @@ def record_run(
     return Path(path), summary
 
 
-def config_from_meta(meta: dict) -> tuple[WorldConfig, TaskConfig, Coupling, list[TrialSpec]]:
+def config_from_meta(meta: dict) -> tuple[WorldConfig, TaskConfig, CouplingBase, list[TrialSpec]]:
     """The configuration and trial specs stored in a recording's ``/meta``."""
     return (
         WorldConfig.from_dict(meta["world"]),
         TaskConfig.from_dict(meta["task"]),
-        Coupling.from_dict(meta["coupling"]),
+        coupling_from_dict(meta["coupling"]),
         [TrialSpec.from_dict(s) for s in meta["specs"]],
     )
 
 
+def task_from_meta(meta: dict):
+    """The task definition a recording's ``/meta`` stores (recordings without ``task_name``: the paper's task)."""
+    from sim.tasks import ClapLight, get_task
+
+    if "task_name" in meta:
+        return get_task(meta["task_name"], meta.get("task_params") or {})
+    world, trials, coupling, _ = config_from_meta(meta)
+    return ClapLight(world=world, trials=trials, coupling=coupling)
+
+
+def read_sensors(path: str | os.PathLike) -> np.ndarray | None:
+    """The ``/sensors`` rows of a recording (``trial, step`` and the task's sensor columns), or None if it has none."""
+    log = read_log(path, topics=(SENSORS_TOPIC,), kind="run", warn=False)
+    if SENSORS_TOPIC not in log.channels:
+        return None
+    rows = log.table(SENSORS_TOPIC)
+    return rows[np.lexsort((rows["step"], rows["trial"]))]
+
+
 def rerun_recording(path: str | os.PathLike) -> tuple[BooleanNetwork, Trace]:
-    """Re-simulate a recording from what it stores (network, configuration, specs)."""
+    """Re-simulate a recording from what it stores (network, task and its parameters, specs)."""
     run = read_run(path)
     net = network_from_dict(run.network)
-    world, task, coupling, specs = config_from_meta(run.meta)
-    return net, simulate(net, specs, coupling=coupling, world=world, task=task)
+    specs = [TrialSpec.from_dict(s) for s in run.meta["specs"]]
+    return net, task_from_meta(run.meta).simulate(net, specs)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Trace"]
+__all__ = ["Trace", "SensorTrace"]
 
 
 @dataclass(frozen=True)
@@ -25,9 +25,6 @@ class Trace:
     sound, left, right, score : ndarray of shape (n, T), dtype=uint8
     final_pose : ndarray of shape (n, 3), dtype=float64  (the pose after the last move)
     errors : ndarray of shape (n,), dtype=float64
-    sensors : ndarray of shape (n, T, S), dtype=uint8, or None
-        The sensor bits of a task with other sensors than the paper's (e.g. ``prox1..prox8`` of the
-        ``obstacles`` task, in coupling order); None for ``clap-light`` (``sector`` and ``sound`` say it all).
     """
 
     states: np.ndarray
@@ -39,7 +36,6 @@ class Trace:
     score: np.ndarray
     final_pose: np.ndarray
     errors: np.ndarray
-    sensors: np.ndarray | None = None
 
     @property
     def n_trials(self) -> int:
@@ -53,8 +49,17 @@ class Trace:
 
     def equals(self, other: Trace) -> bool:
         """Bit-for-bit equality of every array."""
-        return all(
-            (getattr(self, f) is None and getattr(other, f) is None)
-            or (getattr(self, f) is not None and getattr(other, f) is not None and np.array_equal(getattr(self, f), getattr(other, f)))
-            for f in self.__dataclass_fields__
-        )
+        return all(np.array_equal(getattr(self, f), getattr(other, f)) for f in self.__dataclass_fields__)
+
+
+@dataclass(frozen=True)
+class SensorTrace(Trace):
+    """A :class:`Trace` of a task with other sensors than the paper's (``sector``/``sound`` are then zeros).
+
+    Attributes
+    ----------
+    sensors : ndarray of shape (n, T, S), dtype=uint8
+        The sensor bits read at each step, in coupling order (``prox1..prox8`` for ``obstacles``).
+    """
+
+    sensors: np.ndarray | None = None

@@ -30,7 +30,7 @@ from sim.task import TaskConfig
 from sim.tasks.api import Sensor, Task, register
 from sim.tasks.obstacle_world import ObstacleArena, collides, prox_bits
 from sim.tasks.obstacles_kernel import run_obstacles
-from sim.trace import Trace
+from sim.trace import SensorTrace, Trace
 from sim.trials import TrialBatch, TrialSpec, batch_of, make_trials, noise_arrays
 from sim.world import WorldConfig, heading_vector, move_cs, pivot_constants, turn
 
@@ -124,7 +124,7 @@ class Obstacles(Task):
         sums, _, _, _, rec = run_obstacles(kn, batch, self, record=True, track=False, bound=None)
         r_states, r_pose, r_sensors, r_left, r_right, r_score, r_final = rec
         zeros = np.zeros(r_left.shape, dtype=np.uint8)
-        return Trace(r_states, np.ascontiguousarray(r_pose[..., :3]), zeros, zeros.copy(), r_left, r_right, r_score,
+        return SensorTrace(r_states, np.ascontiguousarray(r_pose[..., :3]), zeros, zeros.copy(), r_left, r_right, r_score,
                      np.ascontiguousarray(r_final[:, :3]), errors_from_sums(sums, batch.coef), r_sensors)
 
     def evaluate(
@@ -187,7 +187,7 @@ class Obstacles(Task):
             final[j] = (x, y, theta)
         coef = np.array([phase_coefficients((), T, self.trials.alpha)] * n).reshape(n, 1)
         zeros = np.zeros((n, T), dtype=np.uint8)
-        return Trace(states, pose, zeros, zeros.copy(), left, right, score, final, errors_from_sums(sums, coef), sensors)
+        return SensorTrace(states, pose, zeros, zeros.copy(), left, right, score, final, errors_from_sums(sums, coef), sensors)
 
     def batch(self, specs: Sequence[TrialSpec], n_nodes: int | None = None) -> TrialBatch:
         """Pack specs for the kernel."""
