@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from logs.errors import ParameterError
-from sim.coupling import Coupling
+from sim.coupling import Coupling, CouplingBase
 from sim.network import BooleanNetwork
 from bnanalysis.state_space import MAX_NODES, all_words, parse_word
 
@@ -100,7 +100,7 @@ def resolve_roles(
         raise ParameterError(f"The analysis supports networks of at most {MAX_NODES} nodes; got N={net.n}.")
     possible = None
     if coupling is not None:
-        if not isinstance(coupling, Coupling):
+        if not isinstance(coupling, CouplingBase):
             raise ParameterError(f"The 'coupling' parameter must be a Coupling; got {type(coupling).__name__}.")
         coupling.check(net.n)
         ins, outs = coupling.input_nodes, coupling.output_nodes

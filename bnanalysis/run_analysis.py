@@ -115,7 +115,7 @@ def analyze(
         write_transition_graphml(res.graph, out / "transitions.graphml")
         write_transition_json(res.graph, out / "transitions.json")
         files += [out / "transitions.graphml", out / "transitions.json"]
-        if coupling is not None:
+        if coupling is not None and "sound" in coupling.role_nodes():  # only a task with a clap
             res.clap = clap_transitions(land)
             _csv(res.clap, out / "clap_transitions.csv", files)
     res.measures = measures_table(land, rng=seed)

@@ -189,8 +189,11 @@ class Coupling(CouplingBase):
         return {"sound": self.sound, "light": list(self.light), "left": self.left, "right": self.right, "light_code": self.light_code}
 
     @classmethod
-    def from_dict(cls, d: dict) -> Coupling:
-        """Inverse of :meth:`to_dict`."""
+    def from_dict(cls, d: dict) -> CouplingBase:
+        """Inverse of :meth:`to_dict`; a dict of another kind (``"kind": "prox"``) gives that coupling
+        (so every reader of a recording's coupling works on any task)."""
+        if d.get("kind", "light") != "light":
+            return coupling_from_dict(d)
         return cls(**{k: (tuple(v) if k == "light" else v) for k, v in d.items() if k != "kind"})
 
 

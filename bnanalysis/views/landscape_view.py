@@ -97,7 +97,7 @@ class GraphArrays:
 def _word_place(words: list[str], coupling: Coupling | None) -> dict[str, tuple[float, float]]:
     """Grid cell of each word: column = light sector - 1, row block = sound (robot words); others below."""
     place: dict[str, tuple[float, float]] = {}
-    if coupling is not None:
+    if coupling is not None and getattr(coupling, "KIND", "light") == "light":
         for s in (0, 1):
             for k in range(1, 9):
                 w = "".join(str(b) for b in coupling.word(s, k))
