@@ -15,13 +15,13 @@ Files
 ``write_landscape_json`` writes ``{"format": "bnrobotics.landscape", "version": 1, ...}`` with the
 network, the roles, the options and every word's attractors (not the per-state maps, which are
 recomputed from the network on demand after :func:`read_landscape_json`).
-``write_attractors_csv`` writes one row per attractor (columns in :data:`ATTRACTOR_COLUMNS`).
+``write_attractors_csv`` writes one row per attractor (columns in :data:`ATTRACTOR_COLUMNS`), bit
+strings prefixed ``b`` so that pandas and R read them as text (:mod:`bnanalysis.tables`).
 """
 
 from __future__ import annotations
 
 import json
-import math
 import os
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -30,12 +30,15 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from logs.atomic import atomic_write, atomic_write_text
+from logs.atomic import atomic_write_text
 from logs.errors import ParameterError
+from logs.jsonable import json_dumps
 from sim.coupling import Coupling
 from sim.network import BooleanNetwork
+from bnanalysis.basins import exhaustive_maps, strong_basin_map
 from bnanalysis.dynamics import Clamping, find_cycles
 from bnanalysis.state_space import StateSpace, parse_state, parse_word, state_string, word_string
+from bnanalysis.tables import read_table_csv, write_table_csv
 
 __all__ = [
     "Attractor",
@@ -272,16 +275,12 @@ class WordLandscape:
     def _maps(self) -> None:
         if self._attractor_of is not None or self.method != "exhaustive":
             return
-        # read back from JSON: recompute from the network
+        # read back from JSON: recompute from the network with the basin kernels (a floor below)
         if self.update == "synchronous":
-            from bnanalysis.attractors import _exhaustive_maps
-
-            succ, lab, dist = _exhaustive_maps(self.clamping, self.base[None, :])
+            succ, lab, dist = exhaustive_maps(self.clamping, self.base[None, :])
             self._successor, self._attractor_of, self._distance = succ[0], lab[0], dist[0]
         else:
-            from bnanalysis.asynchronous import _strong_basin_map
-
-            self._attractor_of = _strong_basin_map(self)
+            self._attractor_of = strong_basin_map(self.clamping, self.base)
 
     @property
     def has_maps(self) -> bool:
@@ -611,31 +610,9 @@ class Landscape:
         write_attractors_csv(self, path, overwrite=overwrite)
 
 
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
-def _clean(o: Any) -> Any:
-    """NaN/inf -> None, recursively (JSON has no NaN)."""
-    if isinstance(o, float) and not math.isfinite(o):
-        return None
-    if isinstance(o, dict):
-        return {k: _clean(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_clean(v) for v in o]
-    return o
-
-
 def write_landscape_json(landscape: Landscape, path: str | os.PathLike[str], *, overwrite: bool = True) -> None:
-    """Write a landscape as JSON (atomically; see the module docstring for the format)."""
-    text = json.dumps(_clean(landscape.to_dict()), indent=1, default=_json_default)
-    atomic_write_text(path, text + "\n", overwrite=overwrite)
+    """Write a landscape as strict JSON (atomically, through :func:`logs.jsonable.json_dumps`; NaN -> null)."""
+    atomic_write_text(path, json_dumps(landscape.to_dict(), name="landscape", indent=1) + "\n", overwrite=overwrite)
 
 
 def read_landscape_json(path: str | os.PathLike[str]) -> Landscape:
@@ -655,13 +632,12 @@ def read_landscape_json(path: str | os.PathLike[str]) -> Landscape:
 
 
 def write_attractors_csv(landscape: Landscape, path: str | os.PathLike[str], *, overwrite: bool = True) -> None:
-    """Write the attractor table (:meth:`Landscape.table`) as CSV (atomically)."""
-    with atomic_write(path, "w", overwrite=overwrite, newline="") as f:
-        landscape.table().to_csv(f, index=False)
+    """Write the attractor table (:meth:`Landscape.table`) as CSV (atomically; bit strings prefixed ``b``, see :mod:`bnanalysis.tables`)."""
+    write_table_csv(landscape.table(), path, overwrite=overwrite)
 
 
 def read_attractors_csv(path: str | os.PathLike[str]) -> pd.DataFrame:
-    """Read an attractor table, keeping ``word``, ``states`` and ``outputs`` as strings."""
-    df = pd.read_csv(path, dtype={"word": str, "states": str, "outputs": str, "behaviour": str}, keep_default_na=False,
-                     na_values={c: [""] for c in ATTRACTOR_COLUMNS if c not in ("word", "states", "outputs", "behaviour")})
+    """Read an attractor table: ``word``, ``states``, ``outputs`` and ``behaviour`` as strings (the ``b`` prefix removed)."""
+    df = read_table_csv(path, dtype={"word": str, "states": str, "outputs": str, "behaviour": str}, keep_default_na=False,
+                        na_values={c: [""] for c in ATTRACTOR_COLUMNS if c not in ("word", "states", "outputs", "behaviour")})
     return df

@@ -69,8 +69,8 @@ def design_run(
     elapsed = time.perf_counter() - t0
     final_sets = sets[-1]
     task = config.task_def(config.test_task)
-    test_err = trial_errors(res.network, final_sets.test, task=task) if final_sets.test else np.zeros(0)
-    initial_err = trial_errors(res.initial_network, final_sets.train, task=task)
+    test_err = trial_errors(res.network, final_sets.test, task=task, update=config.update) if final_sets.test else np.zeros(0)
+    initial_err = trial_errors(res.initial_network, final_sets.train, task=task, update=config.update)
     save_network(res.network, out / "network.json")
     save_network(res.network, out / "network.bnet")
     save_network(res.initial_network, out / "initial_network.json")
@@ -78,10 +78,11 @@ def design_run(
     if record:
         meta = {"design_seed": int(seed), "run": run_id, "set": "train"}
         record_run(res.network, final_sets.train, out / "train.mcap", coupling=config.coupling,
-                   task=task, seed=config.set_seed, extra_meta=meta, overwrite=True)
+                   task=task, seed=config.set_seed, extra_meta=meta, overwrite=True, update=config.update)
         if final_sets.test:
             record_run(res.network, final_sets.test, out / "test.mcap", coupling=config.coupling,
-                       task=task, seed=config.set_seed, extra_meta={**meta, "set": "test"}, overwrite=True)
+                       task=task, seed=config.set_seed, extra_meta={**meta, "set": "test"}, overwrite=True,
+                       update=config.update)
     result = {
         "run": run_id,
         "seed": int(seed),

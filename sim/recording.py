@@ -19,18 +19,22 @@ from typing import Any
 
 import numpy as np
 
+from logs.errors import ParameterError
 from logs.logfile import package_version, read_log
 from logs.run import RunWriter, read_run, step_rows
-from sim.coupling import Coupling, CouplingBase, coupling_from_dict, resolve_coupling
-from sim.kernel import simulate
+from sim.coupling import CouplingBase, coupling_from_dict, resolve_coupling
 from sim.network import BooleanNetwork
 from sim.network_io import network_from_dict, network_to_dict
 from sim.task import TaskConfig
 from sim.trace import Trace
 from sim.trials import TrialSpec
+from sim.update import UpdateScheme
 from sim.world import WorldConfig
 
-__all__ = ["record_run", "trial_summary", "config_from_meta", "rerun_recording", "task_from_meta", "read_sensors", "SENSORS_TOPIC"]
+__all__ = [
+    "record_run", "trial_summary", "config_from_meta", "update_from_meta", "rerun_recording", "task_from_meta", "read_sensors",
+    "SENSORS_TOPIC",
+]
 
 SENSORS_TOPIC = "/sensors"
 """Per-step sensor bits of tasks with more sensors than the paper's (columns ``trial, step`` and the task's)."""
@@ -62,6 +66,17 @@ def trial_summary(trace: Trace, specs: Sequence[TrialSpec]) -> list[dict[str, An
     return out
 
 
+REFERENCE_STEPS = 20_000
+"""Up to this many robot-steps (trials x steps), :func:`record_run` runs the readable reference runner
+(:func:`sim.reference.run_reference`), which agrees with the compiled kernel bit for bit: a short
+recording then costs less than loading the compiled kernel (numba's start-up takes seconds, and
+minutes on a cold cache)."""
+
+
+def _simulate(net, specs, *, tdef, update, reference: bool) -> Trace:
+    return tdef.reference(net, specs, update=update) if reference else tdef.simulate(net, specs, update=update)
+
+
 def record_run(
     net: BooleanNetwork,
     specs: Sequence[TrialSpec],
@@ -75,16 +90,24 @@ def record_run(
     overwrite: bool = False,
     progress: Callable[[int], None] | None = None,
     trials_per_block: int = 16,
+    playback: bool | None = None,
+    update: UpdateScheme | None = None,
+    runner: str = "auto",
 ) -> tuple[Path, list[dict[str, Any]]]:
     """Simulate ``specs`` with the kernel and record every step to ``path``.
 
-    Parameters
-    ----------
-    task : TaskConfig or sim.tasks.Task, optional
-        A :class:`TaskConfig` (the paper's task with that trial distribution; default the paper's) or
-        a whole task definition (its world and coupling are used unless ``world``/``coupling`` are given).
-    coupling : optional
-        Default: the roles found in ``net`` by name (:func:`sim.coupling.resolve_coupling`).
+    ``playback`` is the :class:`logs.run.RunWriter` switch of the per-step Foxglove channels
+    (``None``: on for the trials within the first ``logs.run.PLAYBACK_AUTO_STEPS`` steps; ``True``:
+    every trial; ``False``: none).
+
+    ``runner`` is ``'kernel'`` (the compiled kernel), ``'reference'`` (the readable runner, identical
+    results) or ``'auto'``: the reference up to :data:`REFERENCE_STEPS` robot-steps, else the kernel.
+
+    ``task`` is a :class:`TaskConfig` (the paper's task with that trial distribution; default the
+    paper's) or a whole :class:`sim.tasks.Task` (its world and coupling are used unless ``world`` or
+    ``coupling`` are given).  ``coupling`` defaults to the roles found in ``net`` by name
+    (:func:`sim.coupling.resolve_coupling`); a network with neither recorded roles nor the default
+    names is refused.
 
     Returns
     -------
@@ -93,35 +116,38 @@ def record_run(
         One per trial (see :func:`trial_summary`).
     """
     tdef = _task_of(net, task, world, coupling)
-    coupling, world, trials = tdef.coupling, tdef.world, tdef.trials
+    coupling, world, task = tdef.coupling, tdef.world, tdef.trials
     coupling.check(net.n)
     columns = tdef.input_columns()
+    if runner not in ("auto", "kernel", "reference"):
+        raise ParameterError(f"The 'runner' parameter must be 'auto', 'kernel' or 'reference'; got {runner!r}.")
+    reference = runner == "reference" or (runner == "auto" and len(specs) * task.steps <= REFERENCE_STEPS)
     meta = {
         "kind": "bnrobotics.run",
         "package_version": package_version(),
         "seed": seed,
         "world": world.to_dict(),
-        "task": trials.to_dict(),
+        "task": task.to_dict(),
         "coupling": coupling.to_dict(),
+        "update": (update or UpdateScheme()).to_dict(),
         "task_name": tdef.NAME,
         "task_params": tdef.params(),
         "roles": {role: list(names) for role, names in coupling.node_names(net.names).items()},
         "sensor_columns": list(columns),
         "n_trials": len(specs),
-        "steps": trials.steps,
+        "steps": task.steps,
         "specs": [s.to_dict() for s in specs],
         **(extra_meta or {}),
     }
-    sensor_dtype = np.dtype([("trial", "<u4"), ("step", "<u4"), *((c, "u1") for c in columns)])
     summary: list[dict[str, Any]] = []
-    elements = tdef.elements()
+    sensor_dtype = np.dtype([("trial", "<u4"), ("step", "<u4"), *((c, "u1") for c in columns)])
     with RunWriter(
         path, meta=meta, network=network_to_dict(net), n_nodes=net.n, dt=world.dt, overwrite=overwrite,
-        arena=(0.0, 0.0, world.arena_size, world.arena_size), light=elements.get("light"),
+        arena=(0.0, 0.0, world.arena_size, world.arena_size), light=tdef.elements().get("light"), playback=playback,
     ) as w:
         for b0 in range(0, len(specs), trials_per_block):
             chunk = list(specs[b0 : b0 + trials_per_block])
-            tr = tdef.simulate(net, chunk)
+            tr = _simulate(net, chunk, tdef=tdef, update=update, reference=reference)
             ids = np.arange(b0, b0 + len(chunk))
             w.write_steps(step_rows(tr.states, tr.pose, tr.sector, tr.sound, tr.left, tr.right, tr.score, trials=ids))
             if columns:
@@ -159,13 +185,18 @@ def record_run(
 
 
 def config_from_meta(meta: dict) -> tuple[WorldConfig, TaskConfig, CouplingBase, list[TrialSpec]]:
-    """The configuration and trial specs stored in a recording's ``/meta``."""
+    """The configuration and trial specs stored in a recording's ``/meta`` (the coupling of the task's kind)."""
     return (
         WorldConfig.from_dict(meta["world"]),
         TaskConfig.from_dict(meta["task"]),
         coupling_from_dict(meta["coupling"]),
         [TrialSpec.from_dict(s) for s in meta["specs"]],
     )
+
+
+def update_from_meta(meta: dict) -> UpdateScheme:
+    """The update scheme stored in a recording's ``/meta`` (synchronous when absent: older recordings)."""
+    return UpdateScheme.from_dict(meta.get("update"))
 
 
 def task_from_meta(meta: dict):
@@ -188,8 +219,8 @@ def read_sensors(path: str | os.PathLike) -> np.ndarray | None:
 
 
 def rerun_recording(path: str | os.PathLike) -> tuple[BooleanNetwork, Trace]:
-    """Re-simulate a recording from what it stores (network, task and its parameters, specs)."""
+    """Re-simulate a recording from what it stores (network, task and its parameters, update scheme, specs)."""
     run = read_run(path)
     net = network_from_dict(run.network)
     specs = [TrialSpec.from_dict(s) for s in run.meta["specs"]]
-    return net, task_from_meta(run.meta).simulate(net, specs)
+    return net, task_from_meta(run.meta).simulate(net, specs, update=update_from_meta(run.meta))

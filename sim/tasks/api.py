@@ -163,11 +163,12 @@ class Task:
         """Draw ``n`` trial specs of this task from ``seed`` (see :func:`sim.trials.make_trials`)."""
         raise NotImplementedError
 
-    def batch(self, specs: Sequence[TrialSpec], n_nodes: int | None = None) -> TrialBatch:
-        """Pack specs for the kernel (T and the error weights of :attr:`trials`)."""
+    def batch(self, specs: Sequence[TrialSpec], n_nodes: int | None = None, update=None) -> TrialBatch:
+        """Pack specs for the kernel (T and the error weights of :attr:`trials`; ``update`` a
+        :class:`sim.update.UpdateScheme`, default synchronous)."""
         from sim.trials import batch_of
 
-        return batch_of(specs, self.trials.steps, self.world, self.trials.alpha, n_nodes)
+        return batch_of(specs, self.trials.steps, self.world, self.trials.alpha, n_nodes, update=update)
 
     def kernel_network(self, net: BooleanNetwork) -> KernelNetwork:
         """``net`` in the kernel's form under this task's coupling (the clamped inputs are not free)."""
@@ -175,11 +176,11 @@ class Task:
 
         return kernel_network(net, self.coupling)
 
-    def simulate(self, net: BooleanNetwork, specs: Sequence[TrialSpec] | TrialBatch) -> Trace:
-        """Every trial with the compiled kernel, everything recorded."""
+    def simulate(self, net: BooleanNetwork, specs: Sequence[TrialSpec] | TrialBatch, *, update=None) -> Trace:
+        """Every trial with the compiled kernel, everything recorded (``update``: the network's update scheme)."""
         raise NotImplementedError
 
-    def reference(self, net: BooleanNetwork, specs: Sequence[TrialSpec]) -> Trace:
+    def reference(self, net: BooleanNetwork, specs: Sequence[TrialSpec], *, update=None) -> Trace:
         """Every trial with the readable reference runner (bit for bit :meth:`simulate`)."""
         raise NotImplementedError
 

@@ -70,13 +70,13 @@ class ClapLight(Task):
         """:func:`sim.trials.make_trials` of :attr:`trials`."""
         return make_trials(n, self.trials, n_nodes, seed)
 
-    def simulate(self, net: BooleanNetwork, specs: Sequence[TrialSpec] | TrialBatch) -> Trace:
+    def simulate(self, net: BooleanNetwork, specs: Sequence[TrialSpec] | TrialBatch, *, update=None) -> Trace:
         """:func:`sim.kernel.simulate`."""
-        return simulate(net, specs, coupling=self.coupling, world=self.world, task=self.trials)
+        return simulate(net, specs, coupling=self.coupling, world=self.world, task=self.trials, update=update)
 
-    def reference(self, net: BooleanNetwork, specs: Sequence[TrialSpec]) -> Trace:
+    def reference(self, net: BooleanNetwork, specs: Sequence[TrialSpec], *, update=None) -> Trace:
         """:func:`sim.reference.run_reference`."""
-        return run_reference(net, specs, coupling=self.coupling, world=self.world, task=self.trials)
+        return run_reference(net, specs, coupling=self.coupling, world=self.world, task=self.trials, update=update)
 
     def evaluate(
         self, kn: KernelNetwork, batch: TrialBatch, *, track_reads: bool = False, bound: float | None = None,

@@ -117,9 +117,11 @@ class Obstacles(Task):
         return make_trials(n, self.trials, n_nodes, seed, free=lambda x, y: not collides(x, y, r, size, boxes, cyls))
 
     # ------------------------------------------------------------------ runners
-    def simulate(self, net: BooleanNetwork, specs: Sequence[TrialSpec] | TrialBatch) -> Trace:
+    def simulate(self, net: BooleanNetwork, specs: Sequence[TrialSpec] | TrialBatch, *, update=None) -> Trace:
         """Every trial with the compiled kernel (:mod:`sim.tasks.obstacles_kernel`)."""
+        _synchronous_only(update)
         batch = specs if isinstance(specs, TrialBatch) else self.batch(specs, net.n)
+        _synchronous_only(batch)
         kn = self.kernel_network(net)
         sums, _, _, _, rec = run_obstacles(kn, batch, self, record=True, track=False, bound=None)
         r_states, r_pose, r_sensors, r_left, r_right, r_score, r_final = rec
@@ -132,18 +134,20 @@ class Obstacles(Task):
         trials: np.ndarray | None = None, known_lb: float = 0.0,
     ) -> Evaluation:
         """Phase score sums and errors, with read tracking and early rejection as :func:`sim.kernel.evaluate`."""
+        _synchronous_only(batch)
         sums, simulated, rejected, reads, _ = run_obstacles(kn, batch, self, record=False, track=track_reads, bound=bound,
                                                             trials=trials, known_lb=known_lb)
         errors = None if (rejected or trials is not None) else errors_from_sums(sums, batch.coef)
         return Evaluation(errors, sums, reads if track_reads else None, bool(rejected), int(simulated))
 
-    def reference(self, net: BooleanNetwork, specs: Sequence[TrialSpec]) -> Trace:
+    def reference(self, net: BooleanNetwork, specs: Sequence[TrialSpec], *, update=None) -> Trace:
         """The readable reference: one trial, one step at a time, with :meth:`BooleanNetwork.step`.
 
         Each step: perturb (if it is the step), read the 8 proximity bits at the pose, clamp them,
         update the other nodes synchronously, read the wheels of the new state, try the move, keep it
         unless the body would overlap a wall or an obstacle, score.
         """
+        _synchronous_only(update)
         w, a, cp = self.world, self.arena, self.coupling
         self.coupling.check(net.n)
         T, N, n = self.trials.steps, net.n, len(specs)
@@ -189,6 +193,18 @@ class Obstacles(Task):
         zeros = np.zeros((n, T), dtype=np.uint8)
         return SensorTrace(states, pose, zeros, zeros.copy(), left, right, score, final, errors_from_sums(sums, coef), sensors)
 
-    def batch(self, specs: Sequence[TrialSpec], n_nodes: int | None = None) -> TrialBatch:
-        """Pack specs for the kernel."""
+    def batch(self, specs: Sequence[TrialSpec], n_nodes: int | None = None, update=None) -> TrialBatch:
+        """Pack specs for the kernel (synchronous update only)."""
+        _synchronous_only(update)
         return batch_of(specs, self.trials.steps, self.world, self.trials.alpha, n_nodes)
+
+
+def _synchronous_only(x) -> None:
+    """The obstacles task runs the paper's synchronous, deterministic update only (``x``: a scheme or a batch)."""
+    scheme = getattr(x, "draws", x) if isinstance(x, TrialBatch) else x
+    if isinstance(x, TrialBatch):
+        if x.draws is not None:
+            raise ParameterError("The obstacles task runs only the synchronous, deterministic update; this batch carries update draws.")
+        return
+    if scheme is not None and not scheme.is_default:
+        raise ParameterError(f"The obstacles task runs only the synchronous, deterministic update; got '{scheme}'.")

@@ -7,6 +7,7 @@ import pandas as pd
 import pytest
 
 from bnanalysis.cli import main
+from bnanalysis.landscape import read_attractors_csv
 from logs.run import read_run
 from sim import Coupling, TaskConfig, make_trials, random_network, save_network, simulate
 
@@ -42,9 +43,9 @@ def test_record_writes_what_the_kernel_simulates(tmp_path, net_file, capsys):
 @pytest.mark.parametrize(
     "argv,needle",
     [
-        (["record", "--steps", "0"], "'steps'"),
+        (["record", "--steps", "0"], "The '--steps' option must be a positive number of steps; got 0."),
         (["record", "--clap", "2000"], "clap"),
-        (["record", "--sensor-noise", "1.5"], "'sensor_noise' parameter must be in [0.0, 1.0]; got 1.5"),
+        (["record", "--sensor-noise", "1.5"], "The '--sensor-noise' option must be in [0.0, 1.0]; got 1.5"),
         (["record", "--network", "/nonexistent.bnet"], "Cannot read network file"),
     ],
 )
@@ -62,11 +63,11 @@ def test_analyze_recording(tmp_path, net_file, capsys):
     assert main(["analyze", str(rec), "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "reconstruction: 160 steps" in text
-    att = pd.read_csv(out / "attractors.csv", dtype={"word": str, "states": str})
+    att = read_attractors_csv(out / "attractors.csv")  # bit strings written as b00001 (pandas/R read text)
     for col in ("word", "attractor", "period", "basin_size", "states", "behaviour"):
         assert col in att.columns
     # basins of each word cover the 2^15 free states exactly
-    sizes = att.groupby("word")["basin_size"].sum()
+    sizes = att[att["word"] != ""].groupby("word")["basin_size"].sum()  # "" = the autonomous network
     assert (sizes == 2**15).all() and len(sizes) == 32
     assert all(len(s) == 20 for s in att["states"].str.split(" ").explode())
     steps = pd.read_parquet(out / "reconstruction.parquet")
@@ -86,6 +87,7 @@ def test_analyze_network_autonomous(tmp_path, net_file):
     assert main(["analyze", str(p), "--autonomous", "--out", str(tmp_path / "a")]) == 0
     att = pd.read_csv(tmp_path / "a" / "attractors.csv", dtype={"word": str})
     assert att["word"].isna().all() and att["basin_size"].sum() == 2**20
+    assert (tmp_path / "a" / "perturbations.graphml").is_file()
 
 
 def test_view_command(tmp_path, net_file, capsys, monkeypatch):
@@ -96,8 +98,9 @@ def test_view_command(tmp_path, net_file, capsys, monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     capsys.readouterr()
     assert main(["view", str(rec), "--spawn"]) == 0
-    out = capsys.readouterr().out
-    assert "warning: No display" in out and (tmp_path / "run.rrd").stat().st_size > 0
+    cap = capsys.readouterr()
+    assert "bnrobot view: warning: No display" in cap.err and "run.rrd" in cap.out
+    assert (tmp_path / "run.rrd").stat().st_size > 0
     (tmp_path / "bad.mcap").write_text("not mcap")
     assert main(["view", str(tmp_path / "bad.mcap")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
