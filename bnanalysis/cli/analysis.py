@@ -30,6 +30,7 @@ def register(sub) -> None:
     a.add_argument("--method", choices=["auto", "exhaustive", "sample"], default="auto", help="exhaustive up to 25 free nodes, else sampled (default auto)")
     a.add_argument("--all-words", action="store_true", help="print words the sensors cannot produce too")
     a.add_argument("--seed", type=int, default=0, help="seed of sampled estimates (default 0)")
+    options.add_task(a)
     a.set_defaults(func=cmd_analyze, compiles=True)
     v = options.command(
         sub, "view", help="convert a recording, a design log or a campaign to a rerun .rrd (and open it)",
@@ -41,6 +42,7 @@ def register(sub) -> None:
     v.add_argument("--out", type=Path, help="output .rrd (default: the input with .rrd; view.rrd in a directory)")
     options.add_force(v, "an existing .rrd")
     v.add_argument("--spawn", action="store_true", help="open the rerun viewer (needs a display; says so when there is none)")
+    options.add_task(v, roles=False)
     v.set_defaults(func=cmd_view, compiles=True)
 
 
@@ -89,6 +91,14 @@ def _load(args, path: Path):
     for w in caught:
         if not issubclass(w.category, TruncatedRecordingWarning):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    if run is not None and getattr(args, "task", None):
+        recorded = run.meta.get("task_name", "clap-light")
+        if options.task_name(args) != recorded:
+            raise ParameterError(f"The '--task' option says {args.task!r} but the recording '{path}' is of the task {recorded!r}.")
+    if run is None and (getattr(args, "task", None) or options.role_mapping(args)):
+        from sim.coupling import resolve_coupling
+
+        coupling = resolve_coupling(net, options.task_def(args).coupling, options.role_mapping(args))  # roles by name
     if run is not None:
         ids, T, announced = complete_trials(run)
         if caught or ids.size < announced:
@@ -161,6 +171,12 @@ def cmd_view(args) -> int:
     else:
         out = args.input.with_name(args.input.name.removesuffix(".mcap") + ".rrd")
     check_out_file(Path(out), args.force)
+    if getattr(args, "task", None) and args.input.suffix.lower() == ".mcap":
+        from logs.run import read_run
+
+        recorded = read_run(args.input, warn=False).meta.get("task_name", "clap-light")
+        if options.task_name(args) != recorded:
+            raise ParameterError(f"The '--task' option says {args.task!r} but the recording '{args.input}' is of the task {recorded!r}.")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         path = convert(args.input, out, analysis_dir=args.analysis, spawn=args.spawn)

@@ -38,6 +38,7 @@ from logs.errors import ParameterError
 __all__ = [
     "defaults", "command", "add_seed", "add_out", "add_force", "add_quiet", "add_world", "world_config",
     "coupling_config", "add_update", "update_config", "add_design", "design_config", "add_sets", "add_dask", "progress", "Progress", "say", "warn",
+    "add_task", "add_roles", "task_name", "role_mapping", "task_def",
 ]  # fmt: skip
 
 
@@ -160,6 +161,62 @@ def coupling_config(args):
     return Coupling(light_code=args.light_code)
 
 
+# ----------------------------------------------------------------------------- task and roles
+def add_task(p, *, roles: bool = True) -> None:
+    """``--task NAME`` (``bnrobot tasks`` lists them) and, with ``roles``, the role options (:func:`add_roles`)."""
+    g = p.add_argument_group("task")
+    g.add_argument("--task", metavar="NAME", help="the task: clap-light (default, the paper's) or obstacles; 'bnrobot tasks' lists them")
+    if roles:
+        add_roles(g)
+
+
+def add_roles(g) -> None:
+    """``--coupling FILE`` and the per-role options: which nodes (by name) play the sensor and motor roles."""
+    g.add_argument("--coupling", type=Path, metavar="FILE",
+                   help='JSON or TOML mapping roles to node names, e.g. {"sound": "x1", "light": ["x2", "x3", "x4", "x5"], '
+                   '"left": "x6", "right": "x7"} (default: the roles the network records, else the default names)')
+    g.add_argument("--sound", metavar="NAME", help="node playing the sound sensor (clap-light)")
+    g.add_argument("--light", metavar="NAMES", help="4 nodes of the light code, MSB first, comma-separated (clap-light)")
+    g.add_argument("--prox", metavar="NAMES", help="8 nodes of prox1..prox8, comma-separated (obstacles)")
+    g.add_argument("--left", metavar="NAME", help="node driving the left wheel")
+    g.add_argument("--right", metavar="NAME", help="node driving the right wheel")
+
+
+def task_name(args) -> str:
+    """The ``--task`` name (default clap-light), checked against the registry."""
+    from sim.tasks import DEFAULT_TASK, task_names
+
+    name = getattr(args, "task", None) or DEFAULT_TASK
+    if name not in task_names():
+        raise ParameterError(f"The '--task' option must be one of {task_names()}; got {name!r}.")
+    return name
+
+
+def role_mapping(args) -> dict | None:
+    """The role -> node names of ``--coupling FILE`` and the per-role options (these win), or None."""
+    from sim.coupling import load_coupling_file
+
+    mapping: dict = dict(load_coupling_file(args.coupling)) if getattr(args, "coupling", None) else {}
+    for role in ("sound", "light", "prox", "left", "right"):
+        if getattr(args, role, None) is not None:
+            mapping[role] = getattr(args, role)
+    return mapping or None
+
+
+def task_def(args):
+    """The :class:`sim.tasks.Task` of ``--task`` with the world options (and the light code for clap-light)."""
+    from sim.tasks import get_task
+
+    t = get_task(task_name(args))
+    try:
+        t = t.replace(world=world_config(args))
+        if t.NAME == "clap-light":
+            t = t.replace(coupling=coupling_config(args))
+    except ParameterError as exc:
+        raise _cli_error(exc, _WORLD_OPTIONS) from None
+    return t
+
+
 # ----------------------------------------------------------------------------- update scheme
 UPDATE_HELP = ("the network's update scheme in the robot loop: synchronous (default, the paper's), random-order, "
                "random-node, count:M (M random node updates per step) or noisy:P (each update flipped with "
@@ -192,8 +249,9 @@ def add_design(p) -> None:
     last = d["schedule"][-1].task
     g = p.add_argument_group("design (paper defaults)")
     g.add_argument("--config", type=Path, help="JSON or TOML file with DesignConfig fields (options below override it)")
-    g.add_argument("--iterations", type=int, nargs=2, metavar=("PHASE1", "PHASE2"), help=f"iterations of the two phases (default {its})")
-    g.add_argument("--phase-steps", type=int, nargs=2, metavar=("T1", "T2"), help=f"trial length of the two phases (default {steps})")
+    g.add_argument("--iterations", type=int, nargs="+", metavar="N",
+                   help=f"iterations of each phase: two values for the paper's two phases (default {its}); one value for a one-phase task (obstacles: the whole schedule)")
+    g.add_argument("--phase-steps", type=int, nargs="+", metavar="T", help=f"trial length of each phase (default {steps})")
     g.add_argument("--train", type=int, help=f"training trials (default {d['n_train']})")
     g.add_argument("--test", type=int, help=f"test trials (default {d['n_test']})")
     g.add_argument("--set-seed", type=int, help=f"seed of the training and test sets (default {d['set_seed']})")
@@ -204,6 +262,7 @@ def add_design(p) -> None:
     g.add_argument("--no-shortcuts", action="store_true", help="simulate every candidate in full (same result, slower)")
     add_update(g)
     add_world(p)
+    add_task(p, roles=False)
 
 
 _DESIGN_OPTIONS = {"n_train": "--train", "n_test": "--test", "set_seed": "--set-seed", "alpha": "--alpha",
@@ -215,10 +274,27 @@ def design_config(args):
     """The :class:`design.config.DesignConfig` of the design options (over ``--config`` if given)."""
     from design.config import DesignConfig, load_config, paper_schedule
 
+    from design.config import Phase, task_config
+
     try:
-        cfg = load_config(args.config) if args.config else DesignConfig()
+        name = task_name(args) if getattr(args, "task", None) else None
+        cfg = load_config(args.config) if args.config else (task_config(name) if name else DesignConfig())
+        if name and cfg.task != name:
+            raise ParameterError(f"The '--task' option says {name!r} but the '--config' file's task is {cfg.task!r}.")
         changes: dict[str, Any] = {}
-        if args.iterations or args.phase_steps or args.alpha is not None or args.claps is not None:
+        if len(cfg.schedule) == 1 and (args.iterations or args.phase_steps):
+            for opt, vals in (("--iterations", args.iterations), ("--phase-steps", args.phase_steps)):
+                if vals and len(vals) != 1:
+                    raise ParameterError(f"The '{opt}' option takes one value for a one-phase schedule (task {cfg.task!r}); got {len(vals)}.")
+            ph = cfg.schedule[0]
+            trials = ph.task.replace(steps=args.phase_steps[0]) if args.phase_steps else ph.task
+            changes["schedule"] = (Phase(iterations=args.iterations[0] if args.iterations else ph.iterations, task=trials),)
+            if args.alpha is not None or args.claps is not None:
+                raise ParameterError(f"The '--alpha'/'--claps' options need the paper's two-phase task; the task is {cfg.task!r}.")
+        elif args.iterations or args.phase_steps or args.alpha is not None or args.claps is not None:
+            for opt, vals in (("--iterations", args.iterations), ("--phase-steps", args.phase_steps)):
+                if vals and len(vals) != 2:
+                    raise ParameterError(f"The '{opt}' option takes two values (PHASE1 PHASE2) for the paper's two phases; got {len(vals)}.")
             it = tuple(args.iterations) if args.iterations else tuple(ph.iterations for ph in cfg.schedule[:2])
             st = tuple(args.phase_steps) if args.phase_steps else tuple(ph.task.steps for ph in cfg.schedule[:2])
             if len(it) != 2 or len(st) != 2:
@@ -235,7 +311,8 @@ def design_config(args):
         if getattr(args, "update", None) is not None:
             changes["update"] = update_config(args)
         changes["world"] = world_config(args)
-        changes["coupling"] = coupling_config(args)
+        if cfg.task == "clap-light":
+            changes["coupling"] = coupling_config(args)
         return cfg.replace(**changes)
     except ParameterError as exc:
         raise _cli_error(exc, _DESIGN_OPTIONS) from None

@@ -24,7 +24,8 @@ def register(sub) -> None:
         description="Simulate trials of a network (a JSON or .bnet file, or a seeded random network) "
         "and record every step to MCAP (open it in Foxglove, or read it with logs.read_run).",
     )
-    r.add_argument("--network", type=Path, help="network file (.json or .bnet; nodes of a .bnet are x1, x2, ... in line order); default: a random network")
+    r.add_argument("--network", type=Path, help="network file (.json or .bnet; its sensor and motor nodes are found by name: "
+                   "the roles it records, else x1 sound, x2..x5 light, x6/x7 wheels; see --coupling); default: a random network")
     r.add_argument("--nodes", type=int, default=d["n_nodes"], help=f"random network: nodes (default {d['n_nodes']})")
     r.add_argument("--k", type=int, default=d["k"], help=f"random network: regulators per node (default {d['k']})")
     r.add_argument("--trials", type=int, default=d["n_train"], help=f"number of trials (default {d['n_train']})")
@@ -41,6 +42,7 @@ def register(sub) -> None:
                    help="per-step Foxglove playback channels /trial/<i>/pose and /trial/<i>/state (default: for the trials "
                    "within the first 1,000,000 steps; --playback: every trial; --no-playback: none, several times faster to write; docs/log-format.md)")
     options.add_world(r)
+    options.add_task(r)
     options.add_update(r)
     options.add_seed(r)
     options.add_out(r, "run.mcap", help="output MCAP file")
@@ -102,11 +104,21 @@ def cmd_record(args) -> int:
     from sim.network import random_network
     from sim.network_io import load_network
     from sim.recording import REFERENCE_STEPS, record_run
-    from sim.trials import make_trials
 
-    world = options.world_config(args)
-    coupling = options.coupling_config(args)
-    task = task_config(args)
+    from sim.coupling import resolve_coupling
+
+    tdef = options.task_def(args)
+    if tdef.NAME == "clap-light":
+        task = task_config(args)
+    else:
+        if args.clap is not None or args.clap_range is not None:
+            raise ParameterError(f"The '--clap'/'--clap-range' options need a task with a clap; the task is {tdef.NAME!r}.")
+        if args.steps < 1:
+            raise ParameterError(f"The '--steps' option must be a positive number of steps; got {args.steps}.")
+        task = tdef.trials.replace(steps=args.steps, start_state=args.start_state, perturb=tdef.trials.perturb and not args.no_perturb)
+    tdef = tdef.with_trials(task)
+    coupling = tdef.coupling
+    mapping = options.role_mapping(args)
     update = options.update_config(args)
     if args.trials < 1:
         raise ParameterError(f"The '--trials' option must be at least 1; got {args.trials}.")
@@ -119,7 +131,9 @@ def cmd_record(args) -> int:
             raise ParameterError(f"The '--k' option must be in 0..{args.nodes} (--nodes); got {args.k}.")
     n = net.n if args.network else args.nodes
     wired = sorted(set(coupling.input_nodes + coupling.output_nodes))
-    if wired[-1] >= n:
+    if args.network:
+        coupling = resolve_coupling(net, coupling, mapping)  # by name, whatever the order of the file's lines
+    elif wired[-1] >= n:
         names = ", ".join(f"x{j + 1}" for j in wired if j >= n)
         what = f"the network '{args.network}' has {n} nodes" if args.network else f"--nodes is {n}"
         raise ParameterError(f"The robot's sensors and wheels are wired to x1..x{wired[-1] + 1} but {what} (no {names}): "
@@ -131,14 +145,17 @@ def cmd_record(args) -> int:
     if not args.network:
         net = random_network(args.nodes, args.k, rng=args.seed)
         net.metadata["seed"] = args.seed
-    net = net.with_roles(inputs=coupling.input_nodes, outputs=coupling.output_nodes) if not net.inputs else net
-    specs = make_trials(args.trials, task, net.n, args.seed)
+    else:
+        coupling = resolve_coupling(net, coupling, mapping)
+    net = net.with_roles(inputs=coupling.input_nodes, outputs=coupling.output_nodes)
+    tdef = tdef.replace(coupling=coupling)
+    specs = tdef.make_trials(args.trials, net.n, args.seed)
     small = len(specs) * task.steps <= REFERENCE_STEPS  # the reference runner: numba is not even imported
     before = _partials(out)
     try:
         with options.progress(args, len(specs), "recording trials", unit="trials") as bar, \
                 (contextlib.nullcontext() if small else options.compile_note(args)):
-            path, summary = record_run(net, specs, out, coupling=coupling, world=world, task=task, seed=args.seed,
+            path, summary = record_run(net, specs, out, coupling=coupling, task=tdef, seed=args.seed,
                                        overwrite=args.force, progress=bar.update, playback=args.playback, update=update)
     except KeyboardInterrupt:
         kept = sorted(_partials(out) - before)
@@ -154,5 +171,5 @@ def cmd_record(args) -> int:
         options.say(args, f"{r['trial']:>5} {r['error']:7.3f} {r['phototaxis']:7.3f} {r['antiphototaxis']:7.3f}")
     errs = np.array([r["error"] for r in summary])
     options.say(args, f"median E {np.median(errs):.3f} over {len(summary)} trials x {task.steps} steps "
-                      f"({update} update) -> {path}")
+                      f"(task {tdef.NAME}, {update} update) -> {path}")
     return 0

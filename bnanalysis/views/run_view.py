@@ -289,9 +289,15 @@ def node_roles(run: Run) -> dict[int, tuple[str, str]]:
             c = Coupling.from_dict(dict(coupling))
         except (ParameterError, TypeError) as exc:
             raise ParameterError(f"The recording's coupling in '/meta' is invalid: {exc}") from None
-        out[c.sound] = ("input", f"{names[c.sound]} sound")
-        for b, j in enumerate(c.light):
-            out[j] = ("input", f"{names[j]} light bit {b + 1}")
+        if c.KIND == "light":
+            out[c.sound] = ("input", f"{names[c.sound]} sound")
+            for b, j in enumerate(c.light):
+                out[j] = ("input", f"{names[j]} light bit {b + 1}")
+        else:  # any other task: its input roles, bit by bit (e.g. prox1..prox8)
+            for role, width, kind, _ in c.ROLES:
+                if kind == "input":
+                    for b, j in enumerate(c.role_nodes()[role]):
+                        out[j] = ("input", f"{names[j]} {role}{b + 1}" if width > 1 else f"{names[j]} {role}")
         out[c.left] = ("output", f"{names[c.left]} left wheel")
         out[c.right] = ("output", f"{names[c.right]} right wheel")
     else:

@@ -23,18 +23,20 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from logs.errors import ParameterError
 from sim.coupling import CouplingBase, resolve_coupling
-from sim.kernel import Evaluation, KernelNetwork
 from sim.network import BooleanNetwork
 from sim.task import TaskConfig
 from sim.trace import Trace
 from sim.trials import TrialBatch, TrialSpec
 from sim.world import WorldConfig
+
+if TYPE_CHECKING:  # the compiled kernel (numba) is imported only by the runners that need it
+    from sim.kernel import Evaluation, KernelNetwork
 
 __all__ = ["Sensor", "Actuator", "Task", "register", "get_task", "task_names", "task_table", "task_from_dict", "DEFAULT_TASK"]
 

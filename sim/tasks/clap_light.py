@@ -13,19 +13,20 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from sim.coupling import Coupling
-from sim.kernel import Evaluation, KernelNetwork, evaluate, simulate
 from sim.network import BooleanNetwork
-from sim.reference import run_reference
 from sim.task import TaskConfig
 from sim.tasks.api import Sensor, Task, register
 from sim.trace import Trace
 from sim.trials import TrialBatch, TrialSpec, make_trials
 from sim.world import WorldConfig
+
+if TYPE_CHECKING:
+    from sim.kernel import Evaluation, KernelNetwork
 
 __all__ = ["ClapLight"]
 
@@ -72,10 +73,14 @@ class ClapLight(Task):
 
     def simulate(self, net: BooleanNetwork, specs: Sequence[TrialSpec] | TrialBatch, *, update=None) -> Trace:
         """:func:`sim.kernel.simulate`."""
+        from sim.kernel import simulate
+
         return simulate(net, specs, coupling=self.coupling, world=self.world, task=self.trials, update=update)
 
     def reference(self, net: BooleanNetwork, specs: Sequence[TrialSpec], *, update=None) -> Trace:
         """:func:`sim.reference.run_reference`."""
+        from sim.reference import run_reference
+
         return run_reference(net, specs, coupling=self.coupling, world=self.world, task=self.trials, update=update)
 
     def evaluate(
@@ -83,4 +88,6 @@ class ClapLight(Task):
         trials: np.ndarray | None = None, known_lb: float = 0.0,
     ) -> Evaluation:
         """:func:`sim.kernel.evaluate`."""
+        from sim.kernel import evaluate
+
         return evaluate(kn, batch, self.coupling, self.world, track_reads=track_reads, bound=bound, trials=trials, known_lb=known_lb)

@@ -17,22 +17,23 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from logs.errors import ParameterError
 from sim.coupling import ProxCoupling
-from sim.kernel import Evaluation, KernelNetwork
 from sim.network import BooleanNetwork
 from sim.scoring import errors_from_sums, phase_coefficients
 from sim.task import TaskConfig
 from sim.tasks.api import Sensor, Task, register
 from sim.tasks.obstacle_world import ObstacleArena, collides, prox_bits
-from sim.tasks.obstacles_kernel import run_obstacles
 from sim.trace import SensorTrace, Trace
 from sim.trials import TrialBatch, TrialSpec, batch_of, make_trials, noise_arrays
 from sim.world import WorldConfig, heading_vector, move_cs, pivot_constants, turn
+
+if TYPE_CHECKING:
+    from sim.kernel import Evaluation, KernelNetwork
 
 __all__ = ["Obstacles", "obstacle_trials"]
 
@@ -122,6 +123,8 @@ class Obstacles(Task):
         _synchronous_only(update)
         batch = specs if isinstance(specs, TrialBatch) else self.batch(specs, net.n)
         _synchronous_only(batch)
+        from sim.tasks.obstacles_kernel import run_obstacles
+
         kn = self.kernel_network(net)
         sums, _, _, _, rec = run_obstacles(kn, batch, self, record=True, track=False, bound=None)
         r_states, r_pose, r_sensors, r_left, r_right, r_score, r_final = rec
@@ -134,6 +137,9 @@ class Obstacles(Task):
         trials: np.ndarray | None = None, known_lb: float = 0.0,
     ) -> Evaluation:
         """Phase score sums and errors, with read tracking and early rejection as :func:`sim.kernel.evaluate`."""
+        from sim.kernel import Evaluation
+        from sim.tasks.obstacles_kernel import run_obstacles
+
         _synchronous_only(batch)
         sums, simulated, rejected, reads, _ = run_obstacles(kn, batch, self, record=False, track=track_reads, bound=bound,
                                                             trials=trials, known_lb=known_lb)

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from bnanalysis.landscape import synchronous_landscape
+from bnanalysis.attractors import synchronous_landscape
 from bnanalysis.reconstruction import reconstruct
 from bnanalysis.run_analysis import load_subject, recording_arrays
 from design.config import task_config
