@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Trace"]
+__all__ = ["Trace", "SensorTrace"]
 
 
 @dataclass(frozen=True)
@@ -50,3 +50,16 @@ class Trace:
     def equals(self, other: Trace) -> bool:
         """Bit-for-bit equality of every array."""
         return all(np.array_equal(getattr(self, f), getattr(other, f)) for f in self.__dataclass_fields__)
+
+
+@dataclass(frozen=True)
+class SensorTrace(Trace):
+    """A :class:`Trace` of a task with other sensors than the paper's (``sector``/``sound`` are then zeros).
+
+    Attributes
+    ----------
+    sensors : ndarray of shape (n, T, S), dtype=uint8
+        The sensor bits read at each step, in coupling order (``prox1..prox8`` for ``obstacles``).
+    """
+
+    sensors: np.ndarray | None = None

@@ -78,6 +78,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "demo",
     "export",
     "schemes",
+    "tasks",
+    "adapt",
 )
 """The command-group modules of :mod:`bnanalysis.cli`, in the order of ``bnrobot --help``."""
 
