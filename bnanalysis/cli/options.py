@@ -225,6 +225,14 @@ def add_sets(p, test: bool = False) -> None:
     g.add_argument("--set-seed", type=int, help=f"seed of the training and test sets (default {d['set_seed']})")
 
 
+def check_sets(args) -> None:
+    """Validate ``--train``/``--test`` in the CLI's words (before any file is read)."""
+    if getattr(args, "train", None) is not None and args.train < 1:
+        raise ParameterError(f"The '--train' option must be at least 1 training trial; got {args.train}.")
+    if getattr(args, "test", None) is not None and args.test < 0:
+        raise ParameterError(f"The '--test' option must be 0 or more test trials; got {args.test}.")
+
+
 def add_dask(p, default_workers: int = 2) -> None:
     """``--workers``, ``--scheduler`` and ``--dashboard``: where parallel work runs (a LocalCluster on 127.0.0.1)."""
     p.add_argument("--workers", type=int, default=default_workers,

@@ -10,6 +10,14 @@ from logs.errors import ParameterError
 __all__ = ["register", "cmd_landscape", "cmd_compare", "cmd_methods"]
 
 
+def _check_out(out: Path, force: bool) -> None:
+    """The --force rule for a study's output directory: one that holds files is replaced only with --force."""
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"The '--out' path '{out}' is a file; an output directory is needed.")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise ParameterError(f"The '--out' directory '{out}' already holds results; use --force to replace them, or another --out.")
+
+
 def register(sub) -> None:
     """Add ``landscape``, ``compare`` and ``methods`` to the subcommands."""
     p = options.command(
@@ -21,6 +29,7 @@ def register(sub) -> None:
     )
     p.add_argument("network", type=Path, help="a network file (.json, .bnet), a run directory or a campaign directory")
     p.add_argument("--out", type=Path, default=Path("landscape-out"), help="output directory (default landscape-out)")
+    options.add_force(p, "the results in an existing --out")
     options.add_sets(p)
     p.add_argument("--initial", action="store_true", help="with a run or campaign directory: the initial (random) networks instead of the final ones")
     p.add_argument("--no-shortcuts", action="store_true", help="re-simulate every neighbour in full (same values, slower)")
@@ -42,6 +51,7 @@ def register(sub) -> None:
     )
     c.add_argument("networks", type=Path, nargs="+", help="network files / run directories, or one campaign directory")
     c.add_argument("--out", type=Path, default=Path("compare-out"), help="output directory (default compare-out)")
+    options.add_force(c, "the results in an existing --out")
     options.add_sets(c, test=True)
     c.add_argument("--no-trajectories", action="store_true", help="skip the trajectory distances (no test-set simulation)")
     c.add_argument("--no-diagnostics", action="store_true", help="campaign: skip the search diagnostics")
@@ -76,8 +86,10 @@ def cmd_landscape(args) -> int:
     from bnanalysis.studies.trialsets import load_study_network, study_config, study_sets
     from bnanalysis.studies.walk_study import walk_study
 
+    options.check_sets(args)
     subject = Path(args.network)
     out = Path(args.out)
+    _check_out(out, args.force)
     if not subject.exists():
         raise ParameterError(f"The network '{subject}' does not exist.")
     cfg = study_config(subject, n_train=args.train, set_seed=args.set_seed)
@@ -135,6 +147,8 @@ def cmd_compare(args) -> int:
     from bnanalysis.studies.comparison import compare_networks, write_comparison
     from bnanalysis.studies.diagnostics import search_diagnostics, write_search_diagnostics
 
+    options.check_sets(args)
+    _check_out(Path(args.out), args.force)
     cmp = compare_networks(args.networks, n_train=args.train, n_test=args.test, set_seed=args.set_seed,
                            trajectories=not args.no_trajectories)
     files = write_comparison(cmp, args.out)
@@ -158,6 +172,7 @@ def cmd_methods(args) -> int:
     from bnanalysis.studies.figures import methods_figure
     from bnanalysis.studies.methods import VARIANTS, compare_methods, reduced_config
 
+    options.check_sets(args)
     changes = {}
     if args.train is not None:
         changes["n_train"] = args.train

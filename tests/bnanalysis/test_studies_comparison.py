@@ -215,7 +215,12 @@ def test_cli_errors_are_one_line_and_exit_2(tmp_path, capsys):
     assert "does not exist" in capsys.readouterr().err
     assert main(["landscape", str(bad), "--out", str(tmp_path / "o")]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
-    assert main(["landscape", str(bad), "--train", "0", "--out", str(tmp_path / "o")]) == 2
+    good = tmp_path / "good.json"  # a parsable network: the error is about --train, not the file
+    save_network(robot(random_network(20, 3, rng=1)), good)
+    assert main(["landscape", str(good), "--train", "0", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["bnrobot landscape: error: The '--train' option must be at least 1 training trial; got 0."], err
+    assert not (tmp_path / "o").exists()
 
 
 def test_cli_compare_campaign_and_landscape(campaign, tmp_path, capsys):

@@ -106,9 +106,30 @@ def test_variants_reproducible_and_not_worse_than_start(method, move):
 def test_multi_clap_variant_alternates():
     task = TaskConfig(steps=300, n_claps=3, clap_range=(0 + 1, 41))
     assert len(task.clap_windows) == 3
+    windows = task.clap_windows
+    assert all(a1 < b0 for (_, a1), (b0, _) in zip(windows, windows[1:]))  # three disjoint clap windows
     cfg = DesignConfig(schedule=(Phase(iterations=30, task=task),), n_train=4, n_test=0)
     r = run_descent(cfg, 1)
-    assert np.isfinite(r.error)
+    train = make_sets(task, cfg.n_nodes, cfg.set_seed, cfg.n_train, 0).train
+    tr = simulate(r.network, train, task=task)
+    lx, ly = cfg.world.light_x, cfg.world.light_y
+    for j, spec in enumerate(train):
+        claps = list(spec.claps)
+        assert len(claps) == 3 and all(a <= c <= b for c, (a, b) in zip(claps, windows))
+        pose = np.vstack([tr.pose[j, :, :2], tr.final_pose[j, None, :2]])
+        d = np.hypot(pose[:, 0] - lx, pose[:, 1] - ly)
+        phase = np.searchsorted(np.array(claps), np.arange(1, task.steps + 1), side="left")
+        towards, away = d[1:] < d[:-1], d[1:] > d[:-1]
+        # the score alternates: towards the light before the first clap, away after it, towards after the second, ...
+        expect = np.where(phase % 2 == 0, towards, away).astype(np.uint8)
+        assert np.array_equal(tr.score[j], expect)
+        assert set(np.unique(phase)) == {0, 1, 2, 3}
+        # E = 1 - sum_p w_p S_p / L_p with the phototaxis phases (0, 2) weighing alpha and the others 1 - alpha
+        L = np.bincount(phase, minlength=4)
+        S = np.bincount(phase, weights=expect, minlength=4)
+        w = np.array([task.alpha, 1 - task.alpha, task.alpha, 1 - task.alpha]) / 2
+        assert r.train_errors[j] == pytest.approx(1 - float((w * S / L).sum()), abs=1e-12)
+    assert r.error == pytest.approx(float(np.mean(r.train_errors)), abs=1e-12)
 
 
 class Recorder(Callback):

@@ -297,8 +297,8 @@ def test_json_metadata_of_the_wrong_type_raises_network_format_error():
 
 def test_bnet_round_trip_never_silently_changes_a_function():
     net = BooleanNetwork([(1,), (0,)], [[0, 1], [1, 0]], names=["TRUE", "x"])
-    try:
-        text = to_bnet(net)
-    except NetworkFormatError:
-        return  # refusing to write is a correct answer
-    assert from_bnet(text) == net
+    # a node named like a .bnet constant cannot be written: refused, never written as the constant
+    with pytest.raises(NetworkFormatError, match=r"Node name 'TRUE' cannot be written to \.bnet \(expected an identifier other than true/false\)\."):
+        to_bnet(net)
+    ok = BooleanNetwork([(1,), (0,)], [[0, 1], [1, 0]], names=["TRUE_", "x"])
+    assert from_bnet(to_bnet(ok)) == ok

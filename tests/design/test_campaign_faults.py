@@ -1,0 +1,36 @@
+"""A campaign directory is resumed only with the same settings; a corrupt result.json is a run to redo."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from design.campaign import run_campaign
+from design.config import DesignConfig, paper_schedule
+from logs.errors import ParameterError
+
+
+def tiny() -> DesignConfig:
+    return DesignConfig(schedule=paper_schedule((5, 5), (30, 60)), n_train=3, n_test=2)
+
+
+def test_a_different_config_is_refused_and_nothing_is_touched(tmp_path):
+    run_campaign(tiny(), tmp_path, runs=2, seed=4, workers=0, record=False)
+    before = {p.name: p.read_text() for p in (tmp_path / "runs").glob("*/result.json")} | {"campaign.json": (tmp_path / "campaign.json").read_text()}
+    with pytest.raises(ParameterError, match=r"holds a campaign with a different config; use another directory or the same settings to resume"):
+        run_campaign(tiny().replace(n_train=4), tmp_path, runs=2, seed=4, workers=0, record=False)
+    after = {p.name: p.read_text() for p in (tmp_path / "runs").glob("*/result.json")} | {"campaign.json": (tmp_path / "campaign.json").read_text()}
+    assert after == before
+
+
+def test_a_corrupt_result_json_is_recomputed_identically(tmp_path):
+    run_campaign(tiny(), tmp_path, runs=3, seed=4, workers=0, record=False)
+    res = tmp_path / "runs" / "run_001" / "result.json"
+    good = json.loads(res.read_text())
+    res.write_text('{"train_errors": [0.1, ')  # cut in the middle, as by a full disk
+    seen = []
+    again = run_campaign(tiny(), tmp_path, runs=3, seed=4, workers=0, record=False, progress=lambda i, r: seen.append(i))
+    assert seen == [1] and again.reused == 2 and not again.failed
+    redone = json.loads(res.read_text())
+    assert redone["train_errors"] == good["train_errors"] and redone["seed"] == good["seed"]
