@@ -155,11 +155,13 @@ def atomic_write(
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> d = pathlib.Path(tmp.name)
     >>> with atomic_write(d / "a.txt", "w", encoding="utf-8") as f:
     ...     _ = f.write("hello")
     >>> (d / "a.txt").read_text()
     'hello'
+    >>> tmp.cleanup()
     """
     if mode not in ("wb", "w", "xb", "x"):
         raise ParameterError(f"The 'mode' parameter must be one of 'wb', 'w', 'xb', 'x'; got {mode!r}.")

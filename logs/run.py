@@ -355,7 +355,8 @@ class RunWriter:
     Examples
     --------
     >>> import tempfile, pathlib, numpy as np
-    >>> out = pathlib.Path(tempfile.mkdtemp()) / "run.mcap"
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> out = pathlib.Path(tmp.name) / "run.mcap"
     >>> with RunWriter(out, meta={"seed": 1}, network={"n": 3}) as w:
     ...     block = np.zeros(5, step_dtype(3))
     ...     block["step"] = np.arange(1, 6)
@@ -365,6 +366,7 @@ class RunWriter:
     >>> run = read_run(out)
     >>> run.steps.shape, list(run.steps.columns[-3:])
     ((5, 13), ['x1', 'x2', 'x3'])
+    >>> tmp.cleanup()
     """
 
     def __init__(

@@ -74,10 +74,12 @@ def recording_id_for(*paths: str | os.PathLike[str] | None, salt: str = "") -> s
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> p = pathlib.Path(tempfile.mkdtemp()) / "a.bin"
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> p = pathlib.Path(tmp.name) / "a.bin"
     >>> _ = p.write_bytes(b"abc")
     >>> recording_id_for(p) == recording_id_for(p)
     True
+    >>> tmp.cleanup()
     """
     h = hashlib.sha256(salt.encode())
     for p in paths:

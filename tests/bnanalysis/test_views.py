@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-pytest.importorskip("rerun")
+import rerun  # noqa: F401  (a required dependency: its absence is an error, not a skip)
 
 from mcap.writer import Writer
 
