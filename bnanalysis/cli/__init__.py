@@ -75,6 +75,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "demo",
     "export",
     "schemes",
+    "fsa",
 )
 """The command-group modules of :mod:`bnanalysis.cli`, in the order of ``bnrobot --help``."""
 

@@ -114,13 +114,13 @@ def _state_label(m: MealyMachine, q: str, beh: dict[str, list[str]]) -> str:
 
 
 def machine_graph(m: MealyMachine) -> nx.MultiDiGraph:
-    """The machine as a networkx MultiDiGraph: one edge per transition (key = the word)."""
+    """The machine as a networkx MultiDiGraph: one edge per transition (key ``b`` + the word, which GraphML readers keep as text)."""
     beh = _state_behaviours(m)
     g = nx.MultiDiGraph(initial=m.initial, inputs=" ".join(m.inputs))
     for q in m.states:
         g.add_node(q, label=_state_label(m, q, beh), initial=q == m.initial, members=" ".join(m.members.get(q, (q,))))
     for t in m.transitions():
-        g.add_edge(t["source"], t["target"], key=t["word"], word=t["word"], output=t["output"], label=f"{t['word']} / {t['output']}")
+        g.add_edge(t["source"], t["target"], key="b" + t["word"], word=t["word"], output=t["output"], label=f"{t['word']} / {t['output']}")
     return g
 
 
@@ -172,7 +172,8 @@ def draw_machine(m: MealyMachine, path: str | os.PathLike[str], *, title: str | 
     ax.text(0.01, 0.01, legend, transform=ax.transAxes, fontsize=8, va="bottom", family="monospace")
     ax.set_title(title or f"minimal Mealy machine: {m.n_states} state(s), {len(m.outputs)} output(s)")
     ax.axis("off")
-    ax.margins(0.25)
+    ax.set_xlim(-1.6, 1.6)
+    ax.set_ylim(-1.6, 1.6)
     with atomic_write(path, "wb") as f:
         fig.savefig(f, format="png", dpi=110, bbox_inches="tight")
     plt.close(fig)

@@ -205,3 +205,65 @@ def test_moore_refinement_equals_brute_force_equivalence_on_random_machines():
         # and a minimal machine is its own minimum
         assert minimise(mm).n_states == mm.n_states
     assert any(a > b for a, b in sizes)  # some machines did shrink
+
+
+# ---------------------------------------------------------------------------- files, command, campaign
+def test_fsa_files_round_trip(tmp_path):
+    from bnanalysis.fsa.files import machine_dot, read_fsa_json, write_fsa_files
+
+    m = mealy_machine(counter_network(3), C)
+    files = write_fsa_files(m, tmp_path)
+    assert [p.name for p in files] == ["fsa.json", "fsa.dot", "fsa.graphml", "fsa.png"]
+    d = json.loads((tmp_path / "fsa.json").read_text())
+    assert [s["id"] for s in d["states"]] == ["q0", "q1", "q2"] and d["initial"] == "q0"
+    assert set(d["transitions"][0]) == {"source", "target", "word", "output"} and len(d["transitions"]) == 3 * 16
+    back = read_fsa_json(tmp_path / "fsa.json")
+    assert back.delta == m.delta and back.output == m.output and back.members == m.members and back.initial == m.initial
+    g = nx.read_graphml(tmp_path / "fsa.graphml", force_multigraph=True)
+    assert g.nodes["q0"]["label"] == "q0: forward" and g.number_of_edges() == 48
+    assert g.edges["q2", "q0", "b10001"]["output"] == "forward" and g.edges["q2", "q0", "b10001"]["word"] == "10001"
+    assert '"q2" -> "q0" [label="10001,10010,10011,10100,10101,10110,10111,11100 / forward"];' in machine_dot(m)
+    assert (tmp_path / "fsa.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_fsa_command_on_a_network_and_a_recording(tmp_path, capsys):
+    from bnanalysis.cli import main
+    from bnanalysis.views.readback import read_rrd
+    from sim import TaskConfig, make_trials, save_network
+    from sim.recording import record_run
+
+    net = latch_network()
+    save_network(net, tmp_path / "latch.json")
+    assert main(["fsa", str(tmp_path / "latch.json"), "--out", str(tmp_path / "a")]) == 0
+    assert "minimal Mealy machine: 2 state(s) (from 17 before minimisation)" in capsys.readouterr().out
+    assert main(["fsa", str(tmp_path / "latch.json"), "--out", str(tmp_path / "a")]) == 2
+    assert "use --force" in capsys.readouterr().err
+    task = TaskConfig(steps=60, clap_range=(20, 30))
+    rec, _ = record_run(net, make_trials(2, task, net.n, 0), tmp_path / "run.mcap", task=task)
+    assert main(["fsa", str(rec), "--out", str(tmp_path / "b")]) == 0
+    r = read_rrd(tmp_path / "b" / "fsa.rrd")
+    state = r.column("/trial/0/fsa/state", "Scalars:scalars")
+    assert len(state) == 60 and set(np.asarray(state).ravel().tolist()) == {0.0, 1.0}  # the clap moves q0 -> q1
+    events = r.column("/trial/0/fsa/events", "TextLog:text")
+    assert len(events) == 1 and "-> q1" in str(events[0])
+    assert main(["fsa", str(tmp_path / "nope.json")]) == 2
+
+
+def test_fsa_of_a_campaign(tmp_path, capsys):
+    import pandas as pd
+
+    from bnanalysis.cli import main
+    from design.campaign import run_campaign
+    from design.config import DesignConfig, paper_schedule
+    from sim.network_io import load_network
+
+    cfg = DesignConfig(schedule=paper_schedule((20, 40), (60, 120)), n_train=3, n_test=3, n_nodes=12)
+    run_campaign(cfg, tmp_path, runs=2, seed=1, workers=0, record=False)
+    assert main(["fsa", str(tmp_path)]) == 0
+    df = pd.read_csv(tmp_path / "fsa.csv")
+    assert list(df["run"]) == [0, 1] and {"n_states", "behaviour", "test_median", "success"} <= set(df.columns)
+    for r in df.itertuples():
+        m = mealy_machine(load_network(tmp_path / "runs" / f"run_{r.run:03d}" / "network.json"), cfg.coupling)
+        assert r.n_states == m.n_states and (tmp_path / "fsa" / f"run_{r.run:03d}" / "fsa.json").is_file()
+    runs = pd.read_csv(tmp_path / "runs.csv")
+    assert list(df["behaviour"]) == list(runs["behaviour"]) and np.allclose(df["test_median"], runs["test_median"])
