@@ -76,6 +76,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "export",
     "schemes",
     "fsa",
+    "regimes",
 )
 """The command-group modules of :mod:`bnanalysis.cli`, in the order of ``bnrobot --help``."""
 

@@ -181,7 +181,8 @@ def regime_tables(out: str | os.PathLike, configs: Mapping[str, DesignConfig], r
             d = out / name / "runs" / f"run_{int(r.run):03d}"
             row = {"regime": name, "bias": cfg.bias, "k": cfg.k, "annealed": annealed_slope(cfg.k, cfg.bias), "run": int(r.run),
                    "seed": int(r.seed), "train_median": r.train_median, "test_median": r.test_median,
-                   "success": bool(r.success), "good": bool(r.good), "phototaxis_only": bool(r.phototaxis_only)}
+                   "success": bool(r.success), "good": bool(r.good), "phototaxis_only": bool(r.phototaxis_only),
+                   "behaviour": getattr(r, "behaviour", None)}
             row.update(_network_row("initial", load_network(d / "initial_network.json"), coupling, coupling.input_nodes))
             row.update(_network_row("final", load_network(d / "network.json"), coupling, coupling.input_nodes))
             rows.append(row)
