@@ -80,6 +80,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "schemes",
     "tasks",
     "adapt",
+    "fsa",
+    "regimes",
 )
 """The command-group modules of :mod:`bnanalysis.cli`, in the order of ``bnrobot --help``."""
 
