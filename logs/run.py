@@ -23,10 +23,9 @@ from collections.abc import Mapping, Sequence
 from functools import cached_property
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from logs.errors import ParameterError, RecordingError
 from logs.foxglove_encoding import (
@@ -40,6 +39,9 @@ from logs.foxglove_encoding import (
 from logs.jsonable import json_dumps
 from logs.logfile import LogFile, LogWriter, package_version, read_log
 from logs.playback import STATE_SCHEMA_NAME, StateEncoder, node_names_of, pose_topic_of, state_schema, state_topic_of
+
+if TYPE_CHECKING:  # pandas is imported where a table is built: writing a run does not need it
+    import pandas as pd
 
 __all__ = [
     "STEP_FIELDS",
@@ -353,7 +355,8 @@ class RunWriter:
     Examples
     --------
     >>> import tempfile, pathlib, numpy as np
-    >>> out = pathlib.Path(tempfile.mkdtemp()) / "run.mcap"
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> out = pathlib.Path(tmp.name) / "run.mcap"
     >>> with RunWriter(out, meta={"seed": 1}, network={"n": 3}) as w:
     ...     block = np.zeros(5, step_dtype(3))
     ...     block["step"] = np.arange(1, 6)
@@ -363,6 +366,7 @@ class RunWriter:
     >>> run = read_run(out)
     >>> run.steps.shape, list(run.steps.columns[-3:])
     ((5, 13), ['x1', 'x2', 'x3'])
+    >>> tmp.cleanup()
     """
 
     def __init__(
@@ -576,6 +580,26 @@ class RunWriter:
         self._log.write_message(TRIALS_TOPIC, json_dumps(dict(row), name="row").encode())
         self._trials += 1
 
+    def write_table(self, topic: str, block: np.ndarray, *, schema_name: str = "bnrobotics.Table") -> None:
+        """Write rows of a task's extra per-step table (e.g. ``/sensors``), created on first use.
+
+        Parameters
+        ----------
+        topic : str
+            The channel, starting with ``/`` (not one of the run's own channels).
+        block : ndarray of shape (n,), structured with a ``step`` field
+            The rows; split into messages of at most ``block_size`` rows, stamped ``step * dt``.
+        """
+        if topic in (META_TOPIC, NETWORK_TOPIC, STEPS_TOPIC, TRIALS_TOPIC, SCENE_TOPIC):
+            raise ParameterError(f"The 'topic' parameter must not name a channel of the run itself; got {topic!r}.")
+        if not isinstance(block, np.ndarray) or block.ndim != 1 or block.dtype.names is None or "step" not in block.dtype.names:
+            raise ParameterError("The 'block' parameter must be a one-dimensional structured array with a 'step' field.")
+        if not self._log.has_channel(topic):
+            self._log.add_table(topic, block.dtype, schema_name=schema_name)
+        for start in range(0, len(block), self.block_size):
+            sub = block[start : start + self.block_size]
+            self._log.write_block(topic, sub, log_time=int(sub["step"][0]) * self.dt_ns)
+
     def flush(self) -> None:
         """Finish the chunk in progress and hand it to the operating system."""
         self._log.flush()
@@ -648,6 +672,8 @@ class Run:
         states = self.states()
         for j in range(self.n_nodes):
             cols[f"x{j + 1}"] = states[:, j]
+        import pandas as pd
+
         return pd.DataFrame(cols, copy=True)
 
     def trial_steps(self, trial: int) -> pd.DataFrame:
@@ -657,6 +683,8 @@ class Run:
 
 
 def _trials_frame(rows: list[Any]) -> pd.DataFrame:
+    import pandas as pd
+
     rows = [r for r in rows if isinstance(r, dict)]
     extra: list[str] = []
     for r in rows:

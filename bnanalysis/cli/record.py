@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import argparse
+import contextlib
+import sys
 from pathlib import Path
 
 from bnanalysis.cli import options
@@ -21,7 +24,8 @@ def register(sub) -> None:
         description="Simulate trials of a network (a JSON or .bnet file, or a seeded random network) "
         "and record every step to MCAP (open it in Foxglove, or read it with logs.read_run).",
     )
-    r.add_argument("--network", type=Path, help="network file (.json or .bnet; nodes of a .bnet are x1, x2, ... in line order); default: a random network")
+    r.add_argument("--network", type=Path, help="network file (.json or .bnet; its sensor and motor nodes are found by name: "
+                   "the roles it records, else x1 sound, x2..x5 light, x6/x7 wheels; see --coupling); default: a random network")
     r.add_argument("--nodes", type=int, default=d["n_nodes"], help=f"random network: nodes (default {d['n_nodes']})")
     r.add_argument("--k", type=int, default=d["k"], help=f"random network: regulators per node (default {d['k']})")
     r.add_argument("--trials", type=int, default=d["n_train"], help=f"number of trials (default {d['n_train']})")
@@ -34,7 +38,11 @@ def register(sub) -> None:
     r.add_argument("--no-clap", action="store_true", help="no clap (phototaxis only)")
     r.add_argument("--no-perturb", action="store_true", help="no rotation perturbation")
     r.add_argument("--start-state", choices=["zeros", "random"], default=t["start_state"], help=f"initial BN state (default {t['start_state']})")
+    r.add_argument("--playback", action=argparse.BooleanOptionalAction, default=None,
+                   help="per-step Foxglove playback channels /trial/<i>/pose and /trial/<i>/state (default: for the trials "
+                   "within the first 1,000,000 steps; --playback: every trial; --no-playback: none, several times faster to write; docs/log-format.md)")
     options.add_world(r)
+    options.add_task(r)
     options.add_update(r)
     options.add_seed(r)
     options.add_out(r, "run.mcap", help="output MCAP file")
@@ -75,17 +83,42 @@ def task_config(args):
         raise options._cli_error(exc, {"steps": "--steps", "clap_range": "--clap-range", "n_claps": "--claps"}) from None
 
 
+def check_out_file(out: Path, force: bool) -> Path:
+    """The --force rule for an output file; a missing parent directory is created."""
+    if out.is_dir():
+        raise ParameterError(f"The '--out' path '{out}' is a directory; give a file name such as '{out / 'run.mcap'}'.")
+    if out.exists() and not force:
+        raise ParameterError(f"The '--out' file '{out}' exists; use --force to replace it, or another --out.")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _partials(out: Path) -> set[Path]:
+    return set(out.parent.glob(f".{out.name}.partial-*")) if out.parent.is_dir() else set()
+
+
 def cmd_record(args) -> int:
     import numpy as np
 
+    from bnanalysis.cli.resources import check_resources, record_memory_bytes, recording_bytes
     from sim.network import random_network
     from sim.network_io import load_network
-    from sim.recording import record_run
-    from sim.trials import make_trials
+    from sim.recording import REFERENCE_STEPS, record_run
 
-    world = options.world_config(args)
-    coupling = options.coupling_config(args)
-    task = task_config(args)
+    from sim.coupling import resolve_coupling
+
+    tdef = options.task_def(args)
+    if tdef.NAME == "clap-light":
+        task = task_config(args)
+    else:
+        if args.clap is not None or args.clap_range is not None:
+            raise ParameterError(f"The '--clap'/'--clap-range' options need a task with a clap; the task is {tdef.NAME!r}.")
+        if args.steps < 1:
+            raise ParameterError(f"The '--steps' option must be a positive number of steps; got {args.steps}.")
+        task = tdef.trials.replace(steps=args.steps, start_state=args.start_state, perturb=tdef.trials.perturb and not args.no_perturb)
+    tdef = tdef.with_trials(task)
+    coupling = tdef.coupling
+    mapping = options.role_mapping(args)
     update = options.update_config(args)
     if args.trials < 1:
         raise ParameterError(f"The '--trials' option must be at least 1; got {args.trials}.")
@@ -96,18 +129,47 @@ def cmd_record(args) -> int:
             raise ParameterError(f"The '--nodes' option must be at least 1; got {args.nodes}.")
         if not 0 <= args.k <= args.nodes:
             raise ParameterError(f"The '--k' option must be in 0..{args.nodes} (--nodes); got {args.k}.")
+    n = net.n if args.network else args.nodes
+    wired = sorted(set(coupling.input_nodes + coupling.output_nodes))
+    if args.network:
+        coupling = resolve_coupling(net, coupling, mapping)  # by name, whatever the order of the file's lines
+    elif wired[-1] >= n:
+        names = ", ".join(f"x{j + 1}" for j in wired if j >= n)
+        what = f"the network '{args.network}' has {n} nodes" if args.network else f"--nodes is {n}"
+        raise ParameterError(f"The robot's sensors and wheels are wired to x1..x{wired[-1] + 1} but {what} (no {names}): "
+                             f"use --nodes {wired[-1] + 1} or more.")
+    out = check_out_file(Path(args.out), args.force)
+    check_resources(f"Recording {args.trials} trials x {task.steps} steps of {n} nodes",
+                    memory=record_memory_bytes(args.trials, task.steps, n), disk=recording_bytes(args.trials, task.steps, n),
+                    path=out, change="--trials or --steps")
+    if not args.network:
         net = random_network(args.nodes, args.k, rng=args.seed)
         net.metadata["seed"] = args.seed
-    net = net.with_roles(inputs=coupling.input_nodes, outputs=coupling.output_nodes) if not net.inputs else net
-    coupling.check(net.n)
-    specs = make_trials(args.trials, task, net.n, args.seed)
-    with options.progress(args, len(specs), "recording trials", unit="trials") as bar:
-        path, summary = record_run(net, specs, args.out, coupling=coupling, world=world, task=task, seed=args.seed,
-                                   overwrite=args.force, progress=bar.update, update=update)
+    else:
+        coupling = resolve_coupling(net, coupling, mapping)
+    net = net.with_roles(inputs=coupling.input_nodes, outputs=coupling.output_nodes)
+    tdef = tdef.replace(coupling=coupling)
+    specs = tdef.make_trials(args.trials, net.n, args.seed)
+    small = len(specs) * task.steps <= REFERENCE_STEPS  # the reference runner: numba is not even imported
+    before = _partials(out)
+    try:
+        with options.progress(args, len(specs), "recording trials", unit="trials") as bar, \
+                (contextlib.nullcontext() if small else options.compile_note(args)):
+            path, summary = record_run(net, specs, out, coupling=coupling, task=tdef, seed=args.seed,
+                                       overwrite=args.force, progress=bar.update, playback=args.playback, update=update)
+    except KeyboardInterrupt:
+        kept = sorted(_partials(out) - before)
+        where = f"the trials recorded so far are kept in '{kept[-1]}' (readable: bnrobot analyze/view it)" if kept else "nothing was kept"
+        print(f"bnrobot record: interrupted; {where}; '{out}' is untouched", file=sys.stderr)
+        return 130
+    except BaseException:
+        for p in _partials(out) - before:  # a failed run leaves no temporary file behind
+            p.unlink(missing_ok=True)
+        raise
     options.say(args, f"{'trial':>5} {'E':>7} {'photo':>7} {'anti':>7}")
     for r in summary:
         options.say(args, f"{r['trial']:>5} {r['error']:7.3f} {r['phototaxis']:7.3f} {r['antiphototaxis']:7.3f}")
     errs = np.array([r["error"] for r in summary])
     options.say(args, f"median E {np.median(errs):.3f} over {len(summary)} trials x {task.steps} steps "
-                      f"({update} update) -> {path}")
+                      f"(task {tdef.NAME}, {update} update) -> {path}")
     return 0
