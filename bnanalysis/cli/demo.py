@@ -70,14 +70,17 @@ def _copy(src: Path, dst: Path) -> None:
         tmp.unlink(missing_ok=True)
 
 
-def _behaviour(test_median: float) -> str:
-    from design.campaign import PHOTOTAXIS_BAND, SUCCESS_ERROR
+_SAYS = {
+    "solved": "it does the task: goes to the light, and away from it after the clap",
+    "phototaxis only": "it does phototaxis only: goes to the light but ignores the clap",
+    "antiphototaxis only": "it does antiphototaxis only: keeps away from the light",
+    "neither": "it does neither behaviour reliably",
+}
 
-    if test_median < SUCCESS_ERROR:
-        return "it does the task: goes to the light, and away from it after the clap"
-    if PHOTOTAXIS_BAND[0] <= test_median <= PHOTOTAXIS_BAND[1]:
-        return "it does phototaxis only: goes to the light but ignores the clap"
-    return "it does neither behaviour reliably"
+
+def _behaviour(name) -> str:
+    """A sentence for a behaviour of :data:`design.behaviour.BEHAVIOURS` (the campaign's classification)."""
+    return _SAYS.get(str(name), f"its behaviour: {name}")
 
 
 def cmd_demo(args) -> int:
@@ -113,9 +116,9 @@ def cmd_demo(args) -> int:
     runs = camp.runs
     if not len(runs):
         raise ParameterError(f"No design run finished ({len(camp.failed)} failed: {camp.failed}); see {out / 'campaign'}.")
-    options.say(args, f"  {'run':>3} {'train E':>8} {'test median':>11}  success")
+    options.say(args, f"  {'run':>3} {'train E':>8} {'test median':>11}  behaviour")
     for _, r in runs.iterrows():
-        options.say(args, f"  {int(r['run']):>3} {r['train_mean']:8.3f} {r['test_median']:11.3f}  {'yes' if r['success'] else 'no'}")
+        options.say(args, f"  {int(r['run']):>3} {r['train_mean']:8.3f} {r['test_median']:11.3f}  {r['behaviour']}")
     best = runs.loc[runs["train_mean"].idxmin()]
     best_dir = out / "campaign" / "runs" / f"run_{int(best['run']):03d}"
     for name in DEMO_FILES:
@@ -124,7 +127,7 @@ def cmd_demo(args) -> int:
     test = np.asarray(res["test_errors"])
     options.say(args, f"kept run {int(best['run'])} (lowest training error {res['train_error']:.3f}): median test error "
                 f"{np.median(test):.3f} on {test.size} held-out trials, {int((test < SUCCESS_ERROR).sum())} of them below "
-                f"{SUCCESS_ERROR}; {_behaviour(float(np.median(test)))}")
+                f"{SUCCESS_ERROR}; {_behaviour(best['behaviour'])}")
     for i, (phase, e0, e1) in enumerate(zip(cfg.schedule, res["phase_start_errors"], res["phase_end_errors"])):
         what = "phototaxis, no clap" if phase.task.n_claps == 0 else "towards the light, away after the clap"
         options.say(args, f"  phase {i + 1} ({phase.iterations} iterations, T={phase.task.steps}, {what}): training error {e0:.3f} -> {e1:.3f}")

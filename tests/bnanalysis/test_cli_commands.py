@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -107,10 +109,17 @@ def test_view_command(tmp_path, net_file, capsys, monkeypatch):
 
 def test_demo_writes_and_says_where(tmp_path, capsys):
     out = tmp_path / "demo"
-    assert main(["demo", "--iterations", "200", "--out", str(out)]) == 0
+    assert main(["demo", "--iterations", "200", "--runs", "2", "--workers", "1", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert str(out.resolve()) in text and "phase 1" in text and "phase 2" in text
     for name in ("network.json", "network.bnet", "design.mcap", "train.mcap", "test.mcap", "train.rrd", "design.rrd",
-                 "result.json", "analysis/attractors.csv", "analysis/reconstruction.parquet"):
+                 "result.json", "analysis/attractors.csv", "analysis/reconstruction.parquet", "campaign/runs.csv"):
         assert (out / name).is_file(), name
-    assert len(read_run(out / "test.mcap").trials) == 30
+    runs = pd.read_csv(out / "campaign" / "runs.csv")
+    best = runs.loc[runs["train_mean"].idxmin()]
+    assert f"kept run {int(best['run'])} (lowest training error" in text  # the best of the runs by training error
+    result = json.loads((out / "result.json").read_text())
+    assert result["config"]["method"] == "annealing" and result["run"] == int(best["run"])
+    assert f"median test error {np.median(result['test_errors']):.3f} on 100 held-out trials" in text
+    assert len(read_run(out / "test.mcap").trials) == 100
+    assert main(["demo", "--iterations", "200", "--out", str(out)]) == 2  # an existing demo needs --force
