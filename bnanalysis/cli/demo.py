@@ -70,17 +70,13 @@ def _copy(src: Path, dst: Path) -> None:
         tmp.unlink(missing_ok=True)
 
 
-_SAYS = {
+_BEHAVIOUR_TEXT = {
     "solved": "it does the task: goes to the light, and away from it after the clap",
     "phototaxis only": "it does phototaxis only: goes to the light but ignores the clap",
-    "antiphototaxis only": "it does antiphototaxis only: keeps away from the light",
+    "antiphototaxis only": "it only goes away from the light",
     "neither": "it does neither behaviour reliably",
 }
-
-
-def _behaviour(name) -> str:
-    """A sentence for a behaviour of :data:`design.behaviour.BEHAVIOURS` (the campaign's classification)."""
-    return _SAYS.get(str(name), f"its behaviour: {name}")
+"""What each behaviour label of :mod:`design.behaviour` (from the medians of the error's two parts) means."""
 
 
 def cmd_demo(args) -> int:
@@ -127,7 +123,7 @@ def cmd_demo(args) -> int:
     test = np.asarray(res["test_errors"])
     options.say(args, f"kept run {int(best['run'])} (lowest training error {res['train_error']:.3f}): median test error "
                 f"{np.median(test):.3f} on {test.size} held-out trials, {int((test < SUCCESS_ERROR).sum())} of them below "
-                f"{SUCCESS_ERROR}; {_behaviour(best['behaviour'])}")
+                f"{SUCCESS_ERROR}; behaviour '{best['behaviour']}': {_BEHAVIOUR_TEXT.get(best['behaviour'], '')}")
     for i, (phase, e0, e1) in enumerate(zip(cfg.schedule, res["phase_start_errors"], res["phase_end_errors"])):
         what = "phototaxis, no clap" if phase.task.n_claps == 0 else "towards the light, away after the clap"
         options.say(args, f"  phase {i + 1} ({phase.iterations} iterations, T={phase.task.steps}, {what}): training error {e0:.3f} -> {e1:.3f}")
