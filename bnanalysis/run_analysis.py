@@ -23,23 +23,24 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
-from bnanalysis.asynchronous import asynchronous_landscape
 from bnanalysis.attractors import synchronous_landscape
 from bnanalysis.landscape import Landscape, write_attractors_csv, write_landscape_json
 from bnanalysis.measures import derrida_curve, measures_table
-from bnanalysis.reconstruction import Reconstruction, reconstruct
 from bnanalysis.tables import write_table_csv
-from bnanalysis.transitions import clap_transitions, perturbation_graph, transition_graph, write_transition_graphml, write_transition_json
 from logs.atomic import atomic_write
 from logs.errors import ParameterError, RecordingError
 from sim.coupling import Coupling
 from sim.network import BooleanNetwork
 from sim.network_io import load_network, network_from_dict
 from sim.update import UpdateScheme
+
+if TYPE_CHECKING:  # networkx-based modules are imported where they are needed
+    from bnanalysis.reconstruction import Reconstruction
 
 __all__ = ["Analysis", "analyze", "complete_trials", "is_mcap", "load_subject", "recording_arrays", "MCAP_MAGIC"]
 
@@ -188,6 +189,8 @@ def analyze(
     write_attractors_csv(land, out / "attractors.csv")
     files += [out / "landscape.json", out / "attractors.csv"]
     res = Analysis(net, coupling, land, files=files, autonomous=autonomous, roleless=roleless, update=update)
+    from bnanalysis.transitions import clap_transitions, perturbation_graph, transition_graph, write_transition_graphml, write_transition_json
+
     if autonomous:
         res.graph = perturbation_graph(land)
         write_transition_graphml(res.graph, out / "perturbations.graphml")
@@ -205,6 +208,8 @@ def analyze(
     _csv(res.measures, out / "measures.csv", files)
     _csv(derrida_curve(net, None, inputs=(), word=None, rng=seed), out / "derrida.csv", files)  # autonomous network
     if asynchronous or update.asynchronous:
+        from bnanalysis.asynchronous import asynchronous_landscape
+
         if asynchronous:
             aland = asynchronous_landscape(net, coupling) if not autonomous else asynchronous_landscape(net, None, inputs=(), words=None)
         else:  # designed asynchronously: the words the sensors produce (the autonomous 2**N graph is too large at N = 20)
@@ -215,6 +220,8 @@ def analyze(
             write_landscape_json(aland, out / "async_landscape.json")
             files.append(out / "async_landscape.json")
     if run is not None and coupling is not None and not autonomous:
+        from bnanalysis.reconstruction import reconstruct
+
         states, words, init = recording_arrays(run, coupling)
         rec = reconstruct(net, coupling, states, words, landscape=land, initial_state=init)
         res.reconstruction = rec
