@@ -67,3 +67,9 @@ def test_design_task_iterations_is_the_whole_schedule(tmp_path, capsys):
     assert "The '--iterations' option takes one value for a one-phase schedule (task 'obstacles'); got 2." in capsys.readouterr().err
     assert main(["design", "--iterations", "40", "--out", str(tmp_path / "e")]) == 2
     assert "takes two values (PHASE1 PHASE2) for the paper's two phases; got 1." in capsys.readouterr().err
+
+
+def test_campaign_refuses_a_task_without_its_tables(tmp_path, capsys):
+    assert main(["campaign", "--task", "obstacles", "--iterations", "10", "--runs", "1", "--workers", "0", "--out", str(tmp_path / "c")]) == 2
+    assert "exist for the clap-light task only; got '--task obstacles'" in capsys.readouterr().err
+    assert not (tmp_path / "c").exists()
