@@ -267,3 +267,13 @@ def test_fsa_of_a_campaign(tmp_path, capsys):
         assert r.n_states == m.n_states and (tmp_path / "fsa" / f"run_{r.run:03d}" / "fsa.json").is_file()
     runs = pd.read_csv(tmp_path / "runs.csv")
     assert list(df["behaviour"]) == list(runs["behaviour"]) and np.allclose(df["test_median"], runs["test_median"])
+
+
+def test_the_hand_made_controllers_machines():
+    from design.baselines import hand_made
+
+    # the solver latches the clap (two states, the light rule swapped); the others are reactive or constant
+    sizes = {name: mealy_machine(hand_made(name), C).n_states for name in ("solver", "phototaxis", "spin", "straight")}
+    assert sizes == {"solver": 2, "phototaxis": 1, "spin": 1, "straight": 1}
+    m = mealy_machine(hand_made("solver"), C)
+    assert all(m.delta["q0", w] == "q1" for w in PULSE) and all(m.delta["q1", w] == "q1" for w in HELD + PULSE)
