@@ -42,6 +42,16 @@ from bnanalysis.studies.neighbourhood import (
     reference_neighbourhood,
     write_neighbourhood,
 )
+from bnanalysis.studies.regimes import (
+    REGIMES,
+    RegimeStudy,
+    annealed_slope,
+    critical_bias,
+    derrida_slope,
+    regime_of,
+    regime_tables,
+    run_regimes,
+)
 from bnanalysis.studies.random_walks import (
     AdditiveFlipLandscape,
     FlipLandscape,
@@ -57,6 +67,14 @@ from bnanalysis.studies.trialsets import StudySets, config_beside, fit_config, l
 from bnanalysis.studies.walk_study import WalkStudy, walk_seeds, walk_study, walk_tables
 
 __all__ = [
+    "REGIMES",
+    "RegimeStudy",
+    "annealed_slope",
+    "critical_bias",
+    "derrida_slope",
+    "regime_of",
+    "regime_tables",
+    "run_regimes",
     "AdditiveFlipLandscape",
     "Comparison",
     "FlipLandscape",
