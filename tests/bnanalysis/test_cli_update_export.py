@@ -29,7 +29,7 @@ def test_record_under_a_scheme(tmp_path, net_file, capsys):
     out = tmp_path / "run.mcap"
     assert main(["record", "--network", str(p), "--trials", "2", "--steps", "90", "--clap-range", "30", "50",
                  "--seed", "3", "--update", "random-order+flip:0.02", "--out", str(out)]) == 0
-    assert "(random-order+flip:0.02 update)" in capsys.readouterr().out
+    assert "random-order+flip:0.02 update) ->" in capsys.readouterr().out
     run = read_run(out)
     scheme = UpdateScheme(mode="random_order", flip=0.02)
     task = TaskConfig(steps=90, clap_range=(30, 50))
