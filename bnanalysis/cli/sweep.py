@@ -22,8 +22,8 @@ def register(sub) -> None:
         sub, "sweep", help="campaigns over a grid of the assumptions (speed, dt, start box, light code, ...), resumable",
         description="One campaign per combination of the values given (the other settings from the design options), all "
         "with the same campaign seed (paired runs), on one Dask client; resumes in --out. Writes sweep.csv (one row per "
-        "setting: successful and < 0.11 counts with Clopper-Pearson 95 %% intervals, the median over runs of the median "
-        "test error with its bootstrap 95 %% interval, behaviours, the hand-made solver's level, exact McNemar tests "
+        "setting: successful and < 0.11 counts with Clopper-Pearson 95 % intervals, the median over runs of the median "
+        "test error with its bootstrap 95 % interval, behaviours, the hand-made solver's level, exact McNemar tests "
         "against the first setting) and sweep.png.",
     )
     g = p.add_argument_group("grid (at least one; values in the order given)")
@@ -48,7 +48,7 @@ def register(sub) -> None:
         description="Evaluates every finished run's final network (and the hand-made solver) of a campaign directory on "
         "test sets of other conditions: claps outside 500..650 (early 200..350, late 700..850, scaled with T), 2 and 3 claps, sensor and actuator noise, other start "
         "boxes, no perturbation. Writes generalisation.csv (one row per run and condition) and generalisation_summary.csv "
-        "(one row per condition, with Clopper-Pearson and bootstrap 95 %% intervals).",
+        "(one row per condition, with Clopper-Pearson and bootstrap 95 % intervals).",
     )
     q.add_argument("campaign", type=Path, help="a campaign directory (bnrobot campaign --out)")
     options.add_out(q, None, directory=True, help="output directory (default: the campaign directory)")
