@@ -118,7 +118,7 @@ def _check_campaign_file(out: Path, header: dict) -> None:
         for key in ("seed", "config"):
             if old.get(key) != header[key]:
                 raise ParameterError(
-                    f"The 'out' directory {str(out)!r} holds a campaign with a different {key}; "
+                    f"The output directory {str(out)!r} (--out) holds a campaign with a different {key}; "
                     "use another directory or the same settings to resume."
                 )
         if old.get("runs", 0) > header["runs"]:

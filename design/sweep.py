@@ -130,7 +130,7 @@ def _check_sweep_file(out: Path, header: dict) -> None:
         old = json.loads(p.read_text())
         for key in ("seed", "grid", "base"):
             if old.get(key) != header[key]:
-                raise ParameterError(f"The 'out' directory {str(out)!r} holds a sweep with a different {key}; "
+                raise ParameterError(f"The output directory {str(out)!r} (--out) holds a sweep with a different {key}; "
                                      "use another directory or the same settings to resume.")
     atomic_write_text(p, json_dumps(header, indent=1))
 

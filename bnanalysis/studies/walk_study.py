@@ -175,7 +175,7 @@ def walk_study(
         for key in ("seed", "steps", "neutral_steps", "max_lag", "tolerance", "config"):
             if old.get(key) != json.loads(json_dumps(header[key])):
                 raise ParameterError(
-                    f"The 'out' directory {str(out)!r} holds a walk study with a different {key}; use another directory or the same settings to resume."
+                    f"The output directory {str(out)!r} (--out) holds a walk study with a different {key}; use another directory or the same settings to resume."
                 )
     atomic_write_text(hp, json_dumps(header, indent=1))
     tasks = []

@@ -18,7 +18,7 @@ def tiny() -> DesignConfig:
 def test_a_different_config_is_refused_and_nothing_is_touched(tmp_path):
     run_campaign(tiny(), tmp_path, runs=2, seed=4, workers=0, record=False)
     before = {p.name: p.read_text() for p in (tmp_path / "runs").glob("*/result.json")} | {"campaign.json": (tmp_path / "campaign.json").read_text()}
-    with pytest.raises(ParameterError, match=r"holds a campaign with a different config; use another directory or the same settings to resume"):
+    with pytest.raises(ParameterError, match=r"^The output directory .* \(--out\) holds a campaign with a different config; use another directory or the same settings to resume"):
         run_campaign(tiny().replace(n_train=4), tmp_path, runs=2, seed=4, workers=0, record=False)
     after = {p.name: p.read_text() for p in (tmp_path / "runs").glob("*/result.json")} | {"campaign.json": (tmp_path / "campaign.json").read_text()}
     assert after == before
