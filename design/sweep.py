@@ -183,6 +183,9 @@ def run_sweep(
         d, seeds, todo = prepare_campaign(cfg, out / "cells" / name, runs=runs, seed=seed)
         by_dir[d] = cfg
         jobs += [RunJob(d, i, seeds[i]) for i in todo]
+    # run-major order (run 0 of every cell, then run 1, ...): an interrupted sweep has paired runs in
+    # every cell, not whole cells and empty ones; a run's result does not depend on when it runs
+    jobs.sort(key=lambda job: job.run)
     cb = (lambda job, res: progress(job.out.name, job.run, res)) if progress else None
     failed = execute_runs(by_dir, jobs, workers=workers, scheduler=scheduler, record=record, progress=cb, dashboard=dashboard)
     for d in by_dir:

@@ -38,7 +38,8 @@ def test_sweep_cells_are_campaigns_and_it_resumes(tmp_path):
     grid = {"speed": [0.02, 0.03]}
     seen = []
     sw = run_sweep(tiny(), grid, tmp_path / "sw", runs=2, seed=4, workers=0, progress=lambda c, i, r: seen.append((c, i)))
-    assert sorted(seen) == [("speed=0.02", 0), ("speed=0.02", 1), ("speed=0.03", 0), ("speed=0.03", 1)]
+    # run-major: an interrupted sweep holds the same runs of every cell
+    assert seen == [("speed=0.02", 0), ("speed=0.03", 0), ("speed=0.02", 1), ("speed=0.03", 1)]
     t = sw.table
     assert t["cell"].tolist() == ["speed=0.02", "speed=0.03"] and t["runs"].tolist() == [2, 2]
     # a cell is the campaign of its settings with the sweep's seed
