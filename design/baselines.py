@@ -10,6 +10,13 @@ the controller's own):
 * ``spin`` -- right wheel on, left off: pivots on the spot (its centre moves on a circle of radius L/2).
 * ``straight`` -- both wheels on: drives straight into a wall and stays there.
 
+The ``obstacles`` task (8 proximity bits in, :class:`sim.coupling.ProxCoupling`) has its own hand-made
+controller, ``avoider`` (Braitenberg's rule with binary wheels: an obstacle at the front right, ps0 or
+ps1, turns the robot left on the spot; one at the front left, ps6 or ps7, turns it right; both: left;
+else straight ahead), beside ``spin`` and ``straight``.  :func:`task_hand_made` names a task's set.
+Only the clap-light task has the phototaxis/antiphototaxis parts and their behaviour label; for other
+tasks those columns are empty.
+
 Random baselines (the campaign's kind: N, K, bias of a :class:`design.config.DesignConfig`):
 
 * ``random`` -- random networks (:func:`design.descent.initial_network`; in a campaign, its runs'
@@ -33,7 +40,10 @@ from sim.network import BooleanNetwork
 
 __all__ = [
     "HAND_MADE",
+    "TASK_HAND_MADE",
+    "task_hand_made",
     "solver_network",
+    "avoider_network",
     "phototaxis_network",
     "spin_network",
     "straight_network",
@@ -52,7 +62,17 @@ _TOWARDS = {1: (1, 1), 2: (1, 0), 3: (1, 0), 4: (1, 0), 5: (1, 0), 6: (0, 1), 7:
 _AWAY = {1: (1, 0), 2: (0, 1), 3: (0, 1), 4: (0, 1), 5: (1, 1), 6: (1, 0), 7: (1, 0), 8: (1, 0)}
 
 HAND_MADE: tuple[str, ...] = ("solver", "phototaxis", "spin", "straight")
-"""The hand-made controllers, by name."""
+"""The hand-made controllers of the paper's task, by name."""
+
+TASK_HAND_MADE: dict[str, tuple[str, ...]] = {"clap-light": HAND_MADE, "obstacles": ("avoider", "spin", "straight")}
+"""The hand-made controllers of each task."""
+
+
+def task_hand_made(task: str) -> tuple[str, ...]:
+    """The hand-made controllers of the task ``task`` (see :data:`TASK_HAND_MADE`)."""
+    if task not in TASK_HAND_MADE:
+        raise ParameterError(f"The 'task' parameter must be one of {sorted(TASK_HAND_MADE)}; got {task!r}.")
+    return TASK_HAND_MADE[task]
 
 
 def _frame(coupling: Coupling, extra: int) -> tuple[int, list, list]:
@@ -115,7 +135,7 @@ def phototaxis_network(coupling: Coupling | None = None) -> BooleanNetwork:
     return _net(n, regs, tabs, c, "phototaxis")
 
 
-def _constant(c: Coupling, left: int, right: int, name: str) -> BooleanNetwork:
+def _constant(c, left: int, right: int, name: str) -> BooleanNetwork:
     n, regs, tabs = _frame(c, 0)
     tabs[c.left], tabs[c.right] = [left], [right]
     return _net(n, regs, tabs, c, name)
@@ -131,12 +151,39 @@ def straight_network(coupling: Coupling | None = None) -> BooleanNetwork:
     return _constant(coupling or Coupling(), 1, 1, "straight")
 
 
+def avoider_network(coupling=None) -> BooleanNetwork:
+    """Obstacle avoidance by Braitenberg's rule with binary wheels (for a :class:`sim.coupling.ProxCoupling`).
+
+    ``left = NOT (ps0 OR ps1)`` and ``right = (ps0 OR ps1) OR NOT (ps6 OR ps7)``: an obstacle at the front
+    right pivots the robot left, one at the front left pivots it right, both pivot it left, none: straight.
+
+    Examples
+    --------
+    >>> net = avoider_network()
+    >>> net.n, net.regulators[8], net.regulators[9]
+    (10, (0, 1), (0, 1, 6, 7))
+    """
+    from sim.coupling import ProxCoupling
+
+    c = coupling or ProxCoupling()
+    if not isinstance(c, ProxCoupling):
+        raise ParameterError(f"The 'coupling' parameter must be a ProxCoupling (the obstacles task's); got {type(c).__name__}.")
+    n, regs, tabs = _frame(c, 0)
+    p = c.prox
+    regs[c.left], tabs[c.left] = (p[0], p[1]), [1, 0, 0, 0]
+    # rows: (ps0, ps1, ps6, ps7), ps0 most significant; on unless only the left front sees something
+    regs[c.right] = (p[0], p[1], p[6], p[7])
+    tabs[c.right] = [1 if (row >> 2) or not (row & 3) else 0 for row in range(16)]
+    return _net(n, regs, tabs, c, "avoider")
+
+
 def hand_made(name: str, coupling: Coupling | None = None) -> BooleanNetwork:
-    """The hand-made controller ``name`` (one of :data:`HAND_MADE`) for ``coupling``."""
-    builders: dict[str, Callable[[Coupling | None], BooleanNetwork]] = {
-        "solver": solver_network, "phototaxis": phototaxis_network, "spin": spin_network, "straight": straight_network}
+    """The hand-made controller ``name`` (one of :data:`TASK_HAND_MADE`'s) for ``coupling``."""
+    builders: dict[str, Callable] = {
+        "solver": solver_network, "phototaxis": phototaxis_network, "spin": spin_network, "straight": straight_network,
+        "avoider": avoider_network}
     if name not in builders:
-        raise ParameterError(f"The 'controller' parameter must be one of {list(HAND_MADE)}; got {name!r}.")
+        raise ParameterError(f"The 'controller' parameter must be one of {sorted(builders)}; got {name!r}.")
     return builders[name](coupling)
 
 
@@ -175,21 +222,18 @@ def random_search(config, seed: int, *, budget: int | None = None, sets=None, pr
     """
     from design.descent import initial_network
     from design.pipeline import design_sets
-    from sim.kernel import evaluate, kernel_network
     from sim.rng import spawn_seeds
-    from sim.trials import batch_of
 
     budget = config.total_iterations if budget is None else budget
     if not isinstance(budget, (int, np.integer)) or budget < 1:
         raise ParameterError(f"The 'budget' parameter must be a positive int; got {budget!r}.")
     sets = sets if sets is not None else design_sets(config)[-1]
-    task = sets.task
-    batch = batch_of(list(sets.train), task.steps, config.world, task.alpha, config.n_nodes, update=config.update)
+    tdef = config.task_def(sets.task)
+    batch = tdef.batch(list(sets.train), config.n_nodes, update=config.update)
     best, best_err = None, np.inf
     for i, s in enumerate(spawn_seeds(seed, int(budget))):
         net = initial_network(config, s)
-        kn = kernel_network(net, config.coupling)
-        ev = evaluate(kn, batch, config.coupling, config.world, bound=None if best is None else best_err)
+        ev = tdef.evaluate(tdef.kernel_network(net), batch, bound=None if best is None else best_err)
         if not ev.rejected and ev.mean_error < best_err:
             best, best_err = net, ev.mean_error
         if progress is not None:
@@ -218,8 +262,10 @@ def _row(name: str, per_net: list[dict], trial_errors: np.ndarray | None) -> dic
     from design.stats import median_ci
 
     meds = np.array([r["median"] for r in per_net])
-    photo = float(np.median([r["median_photo"] for r in per_net]))
-    anti = float(np.nanmedian([r["median_anti"] for r in per_net]))
+    labels = [r["behaviour"] for r in per_net]
+    labelled = any(b is not None for b in labels)  # the task has the two parts (clap-light)
+    photo = float(np.median([r["median_photo"] for r in per_net])) if labelled else np.nan
+    anti = float(np.nanmedian([r["median_anti"] for r in per_net])) if labelled else np.nan
     if len(per_net) == 1:
         e = trial_errors
         q1, q3, med = float(np.quantile(e, 0.25)), float(np.quantile(e, 0.75)), float(np.median(e))
@@ -228,9 +274,8 @@ def _row(name: str, per_net: list[dict], trial_errors: np.ndarray | None) -> dic
     else:
         q1, q3, med = float(np.quantile(meds, 0.25)), float(np.quantile(meds, 0.75)), float(np.median(meds))
         lo, hi = median_ci(meds)
-        label = classify(photo, anti)
-    labels = [r["behaviour"] for r in per_net]
-    counts = {b.replace(" ", "_"): labels.count(b) for b in BEHAVIOURS}
+        label = classify(photo, anti) if labelled else None
+    counts = {b.replace(" ", "_"): (labels.count(b) if labelled else None) for b in BEHAVIOURS}
     return {"controller": name, "networks": len(per_net), "median_error": med, "q1_error": q1, "q3_error": q3,
             "median_error_ci_low": lo, "median_error_ci_high": hi, "median_photo": photo, "median_anti": anti,
             "behaviour": label, **counts}
@@ -281,13 +326,24 @@ def evaluate_baselines(config, *, n_random: int = 30, search_runs: int = 10, bud
     if not sets.test:
         raise ParameterError("The configuration's 'n_test' is 0; baselines are evaluated on the test set.")
     kw = {"task": sets.task, "coupling": config.coupling, "world": config.world, "update": config.update}
+    parts = config.task == "clap-light"  # the phototaxis/antiphototaxis parts exist for the paper's task only
+    tdef = config.task_def(sets.task)
     rows, nets = [], []
 
     def judge(name, net_list, extra=None):
         per, errs = [], None
         for j, net in enumerate(net_list):
-            p = trial_parts(net, sets.test, **kw)
-            r = set_parts(p["error"], p["photo"], p["anti"])
+            if parts:
+                p = trial_parts(net, sets.test, **kw)
+                r = set_parts(p["error"], p["photo"], p["anti"])
+            else:
+                from design.behaviour import fit_specs
+                from design.objective import trial_errors
+
+                e = trial_errors(net, fit_specs(sets.test, net.n), task=tdef, update=config.update)
+                r = {"median": float(np.median(e)), "q1": float(np.quantile(e, 0.25)), "q3": float(np.quantile(e, 0.75)),
+                     "median_photo": np.nan, "median_anti": np.nan, "behaviour": None}
+                p = {"error": e}
             per.append(r)
             errs = p["error"]
             nets.append({"controller": name, "index": j, **(extra[j] if extra else {}), "median_error": r["median"],
@@ -296,7 +352,7 @@ def evaluate_baselines(config, *, n_random: int = 30, search_runs: int = 10, bud
         if progress:
             progress(name)
 
-    for name in HAND_MADE:
+    for name in task_hand_made(config.task):
         judge(name, [hand_made(name, config.coupling)])
     if n_random:
         seeds = spawn_seeds(seed, n_random)

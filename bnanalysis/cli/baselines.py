@@ -17,6 +17,7 @@ def register(sub) -> None:
         description="Evaluates on the design's test set (paper defaults unless changed) the hand-made solver (shipped as "
         "design/data/solver.bnet), a hand-made phototaxis controller that ignores the clap, a robot that spins, one that "
         "drives straight, random networks of the campaign's kind and random search at the descent's evaluation budget. "
+        "With --task obstacles: a hand-made Braitenberg avoider, spin, straight, random networks and random search. "
         "Writes baselines.csv (controller, median_error, quartiles, bootstrap interval, median_photo, median_anti, "
         "behaviour, behaviour counts) and baseline_networks.csv (one row per network).",
     )
@@ -32,7 +33,7 @@ def register(sub) -> None:
 
 
 def cmd_baselines(args) -> int:
-    from design.baselines import write_baselines
+    from design.baselines import task_hand_made, write_baselines
     from logs.atomic import check_writable
 
     cfg = options.design_config(args)
@@ -44,14 +45,16 @@ def cmd_baselines(args) -> int:
     out = Path(args.out)
     if (out / "baselines.csv").exists() and not args.force:
         check_writable(out / "baselines.csv", False, name="out")
-    names = ["solver", "phototaxis", "spin", "straight"] + (["random"] if args.random else []) + (["random search"] if args.search_runs else [])
+    names = list(task_hand_made(cfg.task)) + (["random"] if args.random else []) + (["random search"] if args.search_runs else [])
     bar = options.progress(args, len(names), "baselines", unit="controllers")
     try:
         table, _ = write_baselines(out, cfg, n_random=args.random, search_runs=args.search_runs, budget=args.budget, seed=args.seed,
                                    workers=args.workers, scheduler=args.scheduler, progress=lambda name: bar.update(1))
     finally:
         bar.close()
-    cols = ["controller", "networks", "median_error", "q1_error", "q3_error", "median_photo", "median_anti", "behaviour"]
+    cols = ["controller", "networks", "median_error", "q1_error", "q3_error"]
+    if cfg.task == "clap-light":  # the only task with phototaxis/antiphototaxis parts and behaviour labels
+        cols += ["median_photo", "median_anti", "behaviour"]
     options.say(args, table[cols].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     options.say(args, f"baselines.csv and baseline_networks.csv in {out}")
     return 0
