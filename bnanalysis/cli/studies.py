@@ -33,6 +33,7 @@ def register(sub) -> None:
     options.add_sets(p)
     p.add_argument("--initial", action="store_true", help="with a run or campaign directory: the initial (random) networks instead of the final ones")
     p.add_argument("--no-shortcuts", action="store_true", help="re-simulate every neighbour in full (same values, slower)")
+    options.add_task(p, roles=False)
     g = p.add_argument_group("walks")
     g.add_argument("--walks", type=int, default=0, help="random and neutral walks per network (default 0: none)")
     g.add_argument("--walk-steps", type=int, default=1000, help="moves per random walk (default 1000)")
@@ -92,7 +93,14 @@ def cmd_landscape(args) -> int:
     _check_out(out, args.force)
     if not subject.exists():
         raise ParameterError(f"The network '{subject}' does not exist.")
-    cfg = study_config(subject, n_train=args.train, set_seed=args.set_seed)
+    base = None
+    if getattr(args, "task", None):
+        from design.config import task_config
+
+        base = task_config(options.task_name(args))
+    cfg = study_config(subject, n_train=args.train, set_seed=args.set_seed, base=base)
+    if base is not None and cfg.task != base.task:
+        raise ParameterError(f"The '--task' option says {base.task!r} but the design of '{subject}' was on the task {cfg.task!r}.")
     if subject.is_dir() and (subject / "runs").is_dir():
         runs = campaign_runs(subject)
         name = "initial_network.json" if args.initial else "network.json"

@@ -44,8 +44,8 @@ from design.evaluator import UNREAD, FlipEvaluator
 from logs.atomic import atomic_write, atomic_write_text
 from logs.errors import ParameterError
 from logs.jsonable import json_dumps
-from sim.kernel import evaluate, kernel_network
 from sim.network import BooleanNetwork
+from sim.tasks import DEFAULT_TASK
 from sim.trials import TrialBatch
 from bnanalysis.studies.trialsets import fit_config, study_sets
 
@@ -240,11 +240,12 @@ def one_flip_neighbourhood(
     """
     config, batch = _resolve(net, config, batch)
     c, w = config.coupling, config.world
+    tdef = config.task_def()
     t0, c0 = time.perf_counter(), time.process_time()
-    kn = kernel_network(net, c)
+    kn = tdef.kernel_network(net)
     e = _check_entries(net, kn.free, entries)
-    read_by = evaluate(kn, batch, c, w, track_reads=True).reads.sum(axis=0)
-    ev = FlipEvaluator(kn, c, w, shortcuts=shortcuts)
+    read_by = tdef.evaluate(kn, batch, track_reads=True).reads.sum(axis=0)
+    ev = FlipEvaluator(kn, c, w, shortcuts=shortcuts, task=None if config.task == DEFAULT_TASK else tdef)
     e0 = ev.set_batch(batch)
     errors = np.empty(len(e))
     status = np.empty(len(e), dtype=np.int64)
@@ -284,14 +285,14 @@ def reference_neighbourhood(
     Returns
     -------
     pandas.DataFrame
-        Columns ``node``, ``row``, ``error`` (the flipped network's mean error, :func:`sim.kernel.evaluate`)
+        Columns ``node``, ``row``, ``error`` (the flipped network's mean error, the task's full kernel evaluation)
         and ``delta_error``.
     """
     config, batch = _resolve(net, config, batch)
-    c, w = config.coupling, config.world
-    e = _check_entries(net, kernel_network(net, c).free, entries)
-    e0 = evaluate(kernel_network(net, c), batch, c, w).mean_error
-    errs = [evaluate(kernel_network(net.flipped(int(i), int(r)), c), batch, c, w).mean_error for i, r in e]
+    tdef = config.task_def()
+    e = _check_entries(net, tdef.kernel_network(net).free, entries)
+    e0 = tdef.evaluate(tdef.kernel_network(net), batch).mean_error
+    errs = [tdef.evaluate(tdef.kernel_network(net.flipped(int(i), int(r))), batch).mean_error for i, r in e]
     return pd.DataFrame({"node": e[:, 0], "row": e[:, 1], "error": errs, "delta_error": np.asarray(errs) - e0})
 
 

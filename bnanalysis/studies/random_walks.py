@@ -42,9 +42,9 @@ import numpy as np
 from design.config import DesignConfig
 from design.evaluator import UNREAD, FlipEvaluator
 from logs.errors import ParameterError
-from sim.kernel import kernel_network
 from sim.network import BooleanNetwork
 from sim.rng import as_generator
+from sim.tasks import DEFAULT_TASK
 from sim.trials import TrialBatch
 from bnanalysis.studies.neighbourhood import NEUTRAL_TOLERANCE
 from bnanalysis.studies.trialsets import fit_config, study_sets
@@ -114,7 +114,9 @@ class NetworkFlipLandscape:
             batch = study_sets(config, test=False).train
         self.network = net
         self.config = config
-        self._ev = FlipEvaluator(kernel_network(net, config.coupling), config.coupling, config.world, shortcuts=True)
+        tdef = config.task_def()
+        self._ev = FlipEvaluator(tdef.kernel_network(net), config.coupling, config.world, shortcuts=True,
+                                 task=None if config.task == DEFAULT_TASK else tdef)
         self._ev.set_batch(batch)
         self.free = np.asarray(self._ev.kn.free, dtype=np.int64)
         self.sizes = (1 << self._ev.kn.k).astype(np.int64)

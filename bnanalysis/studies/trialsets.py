@@ -28,7 +28,7 @@ from logs.errors import ParameterError
 from sim.network import BooleanNetwork
 from sim.network_io import load_network
 from sim.task import TaskConfig
-from sim.trials import TrialBatch, TrialSpec, batch_of
+from sim.trials import TrialBatch, TrialSpec
 
 __all__ = ["StudySets", "study_sets", "study_config", "config_beside", "load_study_network", "fit_config"]
 
@@ -58,15 +58,15 @@ class StudySets:
         """
         if not self.test_specs:
             raise ParameterError("The study configuration has no test trials ('n_test' is 0).")
-        return batch_of(self.test_specs, self.task.steps, self.config.world, self.task.alpha, self.config.n_nodes,
-                        update=self.config.update)
+        return self.config.task_def(self.task).batch(list(self.test_specs), self.config.n_nodes, update=self.config.update)
 
 
 def study_sets(config: DesignConfig, *, test: bool = True) -> StudySets:
     """The last phase's training (and test) trials of ``config``, exactly as the design drew them."""
     task = config.schedule[-1].task
-    s = make_sets(task, config.n_nodes, config.set_seed, config.n_train, config.n_test if test else 0)
-    batch = batch_of(s.train, task.steps, config.world, task.alpha, config.n_nodes, update=config.update)
+    tdef = config.task_def(task)  # the task's own trial distribution and kernel batch, as the design drew them
+    s = make_sets(task, config.n_nodes, config.set_seed, config.n_train, config.n_test if test else 0, task_def=tdef)
+    batch = tdef.batch(list(s.train), config.n_nodes, update=config.update)
     return StudySets(config, task, batch, s.train, s.test)
 
 
