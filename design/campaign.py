@@ -14,6 +14,11 @@ per run, set and trial: the error and its phototaxis and antiphototaxis parts, :
 behaviour, with the hand-made solver's and the random networks' levels), ``levels.json`` (those
 levels) and ``summary.txt`` (counts with Clopper–Pearson intervals, Fisher's exact test against the
 paper, medians with bootstrap intervals; :mod:`design.stats`).
+
+A campaign of another task (``obstacles``) has the same files; it has no phototaxis/antiphototaxis
+parts, so their columns and ``behaviour`` are empty, ``good`` (the paper's < 0.11) is not defined
+(empty), a run is successful by the task's own threshold (:func:`success_error`), and the baseline level
+is the task's first hand-made controller (:func:`design.baselines.task_hand_made`).
 """
 
 from __future__ import annotations
@@ -36,7 +41,7 @@ from logs.errors import BNRoboticsError, ParameterError
 from logs.jsonable import json_dumps
 from sim.rng import spawn_seeds
 
-__all__ = ["RunJob", "prepare_campaign", "execute_runs", "CampaignResult", "SchedulerError", "dask_client", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "PAPER", "campaign_tables", "campaign_levels", "summary_lines", "RUN_COLUMNS"]
+__all__ = ["success_error", "TASK_SUCCESS_ERROR", "RunJob", "prepare_campaign", "execute_runs", "CampaignResult", "SchedulerError", "dask_client", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "PAPER", "campaign_tables", "campaign_levels", "summary_lines", "RUN_COLUMNS"]
 
 log = logging.getLogger(__name__)
 
@@ -45,6 +50,48 @@ GOOD_ERROR = 0.11
 SUCCESS_ERROR = 0.25
 """A run is *successful* when its median training and test errors are both below this (assumed: the
 paper's successful runs are well separated from the ≈ 0.5 'phototaxis only' ones)."""
+
+
+TASK_SUCCESS_ERROR = {"clap-light": SUCCESS_ERROR, "obstacles": 0.5}
+"""Success threshold of each task (median training and test error below it).  ``obstacles``: 0.5
+(*assumed*, as the adaptation study of docs/studies.md; the hand-made avoider's median test error is
+about 0.65)."""
+
+
+def success_error(task: str) -> float:
+    """The success threshold of the task ``task`` (:data:`TASK_SUCCESS_ERROR`)."""
+    if task not in TASK_SUCCESS_ERROR:
+        raise ParameterError(f"The 'task' parameter must be one of {sorted(TASK_SUCCESS_ERROR)}; got {task!r}.")
+    return TASK_SUCCESS_ERROR[task]
+
+
+def _has_parts(config: DesignConfig) -> bool:
+    """Whether the task's error has the phototaxis/antiphototaxis parts (the paper's task only)."""
+    return config.task == "clap-light"
+
+
+def _parts(net, specs, config: DesignConfig) -> dict[str, np.ndarray]:
+    """Error (and, for the paper's task, both parts) of every trial; the parts are NaN for other tasks."""
+    from design.behaviour import fit_specs, trial_parts
+    from design.objective import trial_errors
+
+    if _has_parts(config):
+        return trial_parts(net, specs, task=config.test_task, coupling=config.coupling, world=config.world, update=config.update)
+    e = trial_errors(net, fit_specs(specs, net.n), task=config.task_def(), update=config.update)
+    return {"error": e, "photo": np.full(e.shape, np.nan), "anti": np.full(e.shape, np.nan)}
+
+
+def _set_stats(p: dict[str, np.ndarray]) -> dict:
+    """Medians and quartiles of a set's errors; parts and behaviour when the task has them."""
+    from design.behaviour import set_parts
+
+    if p["error"].size and np.isfinite(p["photo"]).any():
+        return set_parts(p["error"], p["photo"], p["anti"])
+    e = p["error"]
+    if not e.size:
+        return {"median": np.nan, "q1": np.nan, "q3": np.nan, "median_photo": np.nan, "median_anti": np.nan, "behaviour": None}
+    return {"median": float(np.median(e)), "q1": float(np.quantile(e, 0.25)), "q3": float(np.quantile(e, 0.75)),
+            "median_photo": np.nan, "median_anti": np.nan, "behaviour": None}
 
 
 class SchedulerError(BNRoboticsError, OSError):
@@ -266,7 +313,6 @@ def _run_parts(run_dir: Path, res: dict) -> dict[str, dict[str, np.ndarray]]:
     (``result.json``) are read back and the trials re-simulated with the kernel (a few milliseconds);
     the errors must equal those stored in ``result.json`` (else the files do not belong together).
     """
-    from design.behaviour import trial_parts
     from design.objective import TrialSets
     from sim.network_io import load_network
 
@@ -275,7 +321,7 @@ def _run_parts(run_dir: Path, res: dict) -> dict[str, dict[str, np.ndarray]]:
     net = load_network(run_dir / "network.json")
     out = {}
     for which, specs, stored in (("train", sets.train, res["train_errors"]), ("test", sets.test, res["test_errors"])):
-        parts = trial_parts(net, specs, task=config.test_task, coupling=config.coupling, world=config.world, update=config.update)
+        parts = _parts(net, specs, config)
         if not np.allclose(parts["error"], np.asarray(stored, dtype=np.float64), rtol=0, atol=1e-12):
             raise BNRoboticsError(f"The run in {str(run_dir)!r}: its {which} errors re-simulated from network.json and sets.json "
                                   "differ from those in result.json; the run's files do not belong together.")
@@ -294,10 +340,9 @@ def campaign_tables(out: str | os.PathLike, runs: int) -> tuple[pd.DataFrame, pd
     """The per-run and per-trial tables of the finished runs in ``out``.
 
     ``trials`` has one row per run, set and trial with the error and its two parts (``photo``,
-    ``anti``; :mod:`design.behaviour`).  ``runs`` has the columns :data:`RUN_COLUMNS`.
+    ``anti``; :mod:`design.behaviour`; empty for a task without them).  ``runs`` has the columns
+    :data:`RUN_COLUMNS`.
     """
-    from design.behaviour import set_parts
-
     out = Path(out)
     rows, trows = [], []
     for i in range(runs):
@@ -306,19 +351,21 @@ def campaign_tables(out: str | os.PathLike, runs: int) -> tuple[pd.DataFrame, pd
         if res is None:
             continue
         parts = _run_parts(run_dir, res)
+        config = DesignConfig.from_dict(res["config"])
         tr, te = parts["train"]["error"], parts["test"]["error"]
         row = {"run": i, "seed": res["seed"], "train_mean": tr.mean()}
         for which, p in parts.items():
-            s = set_parts(p["error"], p["photo"], p["anti"])
+            s = _set_stats(p)
             row.update({f"{which}_median": s["median"], f"{which}_q1": s["q1"], f"{which}_q3": s["q3"],
                         f"{which}_median_photo": s["median_photo"], f"{which}_median_anti": s["median_anti"],
                         f"{which}_behaviour": s["behaviour"]})
         row["test_mean"] = te.mean() if te.size else np.nan
         med_test = row["test_median"] if te.size else row["train_median"]
         row["behaviour"] = row["test_behaviour"] if te.size else row["train_behaviour"]
-        row["success"] = bool(row["train_median"] < SUCCESS_ERROR and med_test < SUCCESS_ERROR)
-        row["good"] = bool(med_test < GOOD_ERROR)
-        row["phototaxis_only"] = row["behaviour"] == "phototaxis only"
+        threshold = success_error(config.task)
+        row["success"] = bool(row["train_median"] < threshold and med_test < threshold)
+        row["good"] = bool(med_test < GOOD_ERROR) if _has_parts(config) else None  # the paper's 0.11: its task only
+        row["phototaxis_only"] = row["behaviour"] == "phototaxis only" if _has_parts(config) else None
         ends = res.get("phase_end_errors") or []
         row["phase1_end_error"] = ends[0] if len(ends) > 1 else np.nan
         row["seconds"] = res.get("seconds")
@@ -357,8 +404,7 @@ def campaign_levels(out: str | os.PathLike, runs_df: pd.DataFrame) -> dict:
     ``solver_behaviour``, ``random_median`` (median over networks of each network's median error),
     ``random_behaviours`` (label -> count); empty when no run has finished.
     """
-    from design.baselines import solver_network
-    from design.behaviour import set_parts, trial_parts
+    from design.baselines import hand_made, task_hand_made
     from design.objective import TrialSets
     from sim.network_io import load_network
 
@@ -369,37 +415,41 @@ def campaign_levels(out: str | os.PathLike, runs_df: pd.DataFrame) -> dict:
     res = load_result(first)
     config = DesignConfig.from_dict(res["config"])
     sets = TrialSets.from_dict(json.loads((first / "sets.json").read_text())[-1])
-    kw = {"task": config.test_task, "coupling": config.coupling, "world": config.world, "update": config.update}
-    solver = solver_network(config.coupling)
+    name = task_hand_made(config.task)[0]  # the hand-made controller that does the task (clap-light: 'solver')
+    solver = hand_made(name, config.coupling)
     randoms = [load_network(out / "runs" / f"run_{int(i):03d}" / "initial_network.json") for i in runs_df["run"]]
     levels: dict = {}
     for which in ("train", "test"):
         specs = getattr(sets, which)
         if not specs:
             continue
-        p = trial_parts(solver, specs, **kw)
-        s = set_parts(p["error"], p["photo"], p["anti"])
+        s = _set_stats(_parts(solver, specs, config))
         meds, labels = [], []
         for net in randoms:
-            d = trial_parts(net, specs, **kw)
-            q = set_parts(d["error"], d["photo"], d["anti"])
+            q = _set_stats(_parts(net, specs, config))
             meds.append(q["median"])
             labels.append(q["behaviour"])
-        levels[which] = {"solver_median": s["median"], "solver_behaviour": s["behaviour"],
+        labels = [b for b in labels if b is not None]
+        levels[which] = {"solver": name, "solver_median": s["median"], "solver_behaviour": s["behaviour"],
                          "random_median": float(np.median(meds)), "random_medians": meds,
                          "random_behaviours": {b: labels.count(b) for b in sorted(set(labels))}}
     return levels
 
 
-def summary_lines(runs_df: pd.DataFrame, levels: dict | None = None, *, paper: bool = True) -> list[str]:
+def summary_lines(runs_df: pd.DataFrame, levels: dict | None = None, *, paper: bool = True, task: str = "clap-light") -> list[str]:
     """The summary of a campaign's runs: counts with Clopper–Pearson 95 % intervals (and Fisher's exact
-    test against the paper), behaviours, medians over runs with bootstrap 95 % intervals, baseline levels."""
+    test against the paper), behaviours, medians over runs with bootstrap 95 % intervals, baseline levels.
+
+    For a task other than the paper's (``task``), only what it defines: successes by its threshold,
+    medians and the hand-made controller's and random networks' levels."""
     from design.behaviour import BEHAVIOURS, PART_OK
     from design.stats import fisher, fmt_count, fmt_median
 
     n = len(runs_df)
     if not n:
         return []
+    if task != "clap-light":
+        return _task_summary_lines(runs_df, levels, task)
     test = runs_df["test_median"].fillna(runs_df["train_median"])
     k_s, k_g = int(runs_df["success"].sum()), int(runs_df["good"].sum())
     ps = f"   [paper: 4/30, Fisher p = {fisher(k_s, n, *PAPER['success']):.2f}]" if paper else ""
@@ -431,6 +481,28 @@ def summary_lines(runs_df: pd.DataFrame, levels: dict | None = None, *, paper: b
     return lines
 
 
+def _task_summary_lines(runs_df: pd.DataFrame, levels: dict | None, task: str) -> list[str]:
+    from design.stats import fmt_count, fmt_median
+
+    n = len(runs_df)
+    test = runs_df["test_median"].fillna(runs_df["train_median"])
+    lines = [
+        "counts: k/n [Clopper-Pearson 95 % interval of the proportion]; medians: m [bootstrap 95 % interval]",
+        f"task {task}: successful (median training and test error < {success_error(task)}, assumed): "
+        f"{fmt_count(int(runs_df['success'].sum()), n)}",
+        f"median over runs of the median test error: {fmt_median(test)}",
+        f"median over runs of the median training error: {fmt_median(runs_df['train_median'])}",
+    ]
+    best = int(runs_df.loc[test.idxmin(), "run"])
+    lines.append(f"best run: {best} (median test error {test.min():.3f})")
+    for which, name in (("test", "test"), ("train", "training")):
+        lv = (levels or {}).get(which)
+        if lv:
+            lines.append(f"baselines on the {name} set: hand-made {lv['solver']} median {lv['solver_median']:.3f}; "
+                         f"the {len(lv['random_medians'])} random starting networks: median of medians {lv['random_median']:.3f}")
+    return lines
+
+
 def summarise(out: str | os.PathLike, runs: int, failed: dict[int, str] | None = None) -> CampaignResult:
     """Write the tables, Figure 4 and the summary of the finished runs in ``out``."""
     out = Path(out)
@@ -439,12 +511,14 @@ def summarise(out: str | os.PathLike, runs: int, failed: dict[int, str] | None =
     _write_table(runs_df, out / "runs")
     _write_table(trials_df, out / "trials")
     levels = campaign_levels(out, runs_df)
+    task = "clap-light"
     if len(runs_df):
-        figure4(trials_df, runs_df, out, threshold=GOOD_ERROR, levels=levels)
+        task = DesignConfig.from_dict(load_result(out / "runs" / f"run_{int(runs_df['run'].iloc[0]):03d}")["config"]).task
+        figure4(trials_df, runs_df, out, threshold=GOOD_ERROR if task == "clap-light" else success_error(task), levels=levels)
     n = len(runs_df)
     lines = [
         f"campaign in {out}: {n}/{runs} runs finished" + (f", {len(failed)} failed ({sorted(failed)})" if failed else ""),
-        *summary_lines(runs_df, levels),
+        *summary_lines(runs_df, levels, task=task),
     ]
     text = "\n".join(lines)
     atomic_write_text(out / "summary.txt", text + "\n")

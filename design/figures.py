@@ -59,13 +59,14 @@ def figure4(trials: pd.DataFrame, runs: pd.DataFrame, out_dir: str | os.PathLike
         lv = (levels or {}).get(which)
         if lv:
             ax.axhline(lv["solver_median"], color="tab:green", linestyle="--", linewidth=1,
-                       label=f"hand-made solver, median {lv['solver_median']:.3f}")
+                       label=f"hand-made {lv.get('solver', 'solver')}, median {lv['solver_median']:.3f}")
             ax.axhline(lv["random_median"], color="black", linestyle="-.", linewidth=0.8,
                        label=f"random networks, median of medians {lv['random_median']:.3f}")
         ax.set_ylim(0, 1)
         ax.set_xlabel("run (ordered by median training error)")
         ax.set_ylabel("error E")
-        ax.set_title(f"{title}: {len(order)} runs (colour: behaviour on the test set)")
+        labelled = any(behaviour.get(r) in BEHAVIOUR_COLOURS for r in order)
+        ax.set_title(f"{title}: {len(order)} runs" + (" (colour: behaviour on the test set)" if labelled else ""))
         ax.legend(loc="upper left", fontsize=6, ncol=2)
         ax.tick_params(axis="x", labelsize=7)
         fig.tight_layout()

@@ -84,9 +84,6 @@ def cmd_campaign(args) -> int:
     from bnanalysis.cli.resources import campaign_disk_bytes, check_resources
 
     cfg = options.design_config(args)
-    if cfg.task != "clap-light":
-        raise ParameterError(f"The campaign's tables (the photo/anti error parts, behaviours, Figure 4) exist for the clap-light task "
-                             f"only; got '--task {cfg.task}'. Run 'bnrobot design --task {cfg.task} --seed S' for each seed instead.")
     if args.runs < 1:
         raise ParameterError(f"The '--runs' option must be at least 1; got {args.runs}.")
     if args.workers < 0:

@@ -69,7 +69,11 @@ def test_design_task_iterations_is_the_whole_schedule(tmp_path, capsys):
     assert "takes two values (PHASE1 PHASE2) for the paper's two phases; got 1." in capsys.readouterr().err
 
 
-def test_campaign_refuses_a_task_without_its_tables(tmp_path, capsys):
-    assert main(["campaign", "--task", "obstacles", "--iterations", "10", "--runs", "1", "--workers", "0", "--out", str(tmp_path / "c")]) == 2
-    assert "exist for the clap-light task only; got '--task obstacles'" in capsys.readouterr().err
-    assert not (tmp_path / "c").exists()
+def test_campaign_of_the_obstacle_task(tmp_path, capsys):
+    out = tmp_path / "c"
+    assert main(["campaign", "--task", "obstacles", "--iterations", "10", "--phase-steps", "80", "--train", "2", "--test", "2",
+                 "--runs", "2", "--workers", "0", "--out", str(out)]) == 0
+    shown = capsys.readouterr().out
+    assert "task obstacles: successful (median training and test error < 0.5, assumed): " in shown
+    assert json.loads((out / "runs" / "run_001" / "result.json").read_text())["task"]["name"] == "obstacles"
+    assert (out / "runs.csv").is_file() and (out / "figure4_training.png").is_file()
