@@ -66,5 +66,6 @@ def cmd_adapt(args) -> int:
               "mapping": {r: list(v) for r, v in res.coupling.node_names(res.network.names).items()}}
     atomic_write_text(out / "result.json", json.dumps(result, indent=1))
     options.say(args, f"adapt ({tdef.NAME}, seed {args.seed}): training error {res.initial_error:.4f} -> {res.error:.4f} "
-                      f"in {cfg.epochs} epochs ({res.accepted} mappings kept); files in {out}")
+                      f"in {cfg.epochs} epochs ({res.accepted} mappings kept); files in {out} "
+                      f"(rerun view: bnrobot view {out / 'adapt.mcap'})")
     return 0

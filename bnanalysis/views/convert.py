@@ -7,7 +7,9 @@
   beside it when an analysis directory is given or the landscape can be computed;
 * a **design search log** (``kind = design``: ``design.mcap``) -> :mod:`bnanalysis.views.search_view`;
 * a **campaign directory** (``runs/run_XXX/design.mcap``) -> every run's error curve in one plot;
-  a design run's directory (with a ``design.mcap``) -> its search.
+  a design run's directory (with a ``design.mcap``) -> its search;
+* an **adaptation log** (``kind = adapt``: ``adapt.mcap`` of ``bnrobot adapt``) ->
+  :mod:`bnanalysis.views.adapt_view` (errors and the role mapping per epoch).
 
 The output is written beside its final name and renamed when complete, so an existing ``.rrd``
 is only replaced by a complete one.
@@ -27,7 +29,7 @@ __all__ = ["convert", "detect_kind", "KINDS"]
 
 log = logging.getLogger(__name__)
 
-KINDS = ("run", "design", "campaign")
+KINDS = ("run", "design", "campaign", "adapt")
 """What :func:`detect_kind` can answer."""
 
 
@@ -41,7 +43,7 @@ def detect_kind(path: str | os.PathLike[str]) -> tuple[str, Path]:
 
     Returns
     -------
-    kind : {"run", "design", "campaign"}
+    kind : {"run", "design", "campaign", "adapt"}
     source : Path
         The file to read (``DIR/design.mcap`` for a design run's directory), or the campaign directory.
 
@@ -60,9 +62,11 @@ def detect_kind(path: str | os.PathLike[str]) -> tuple[str, Path]:
             return "campaign", p
         if (p / "design.mcap").is_file():
             return "design", p / "design.mcap"
+        if (p / "adapt.mcap").is_file():
+            return "adapt", p / "adapt.mcap"
         raise RecordingError(
-            f"The directory '{p}' is neither a campaign directory (runs/run_XXX/design.mcap) nor a design run's "
-            "directory (design.mcap); give an .mcap file or such a directory."
+            f"The directory '{p}' is neither a campaign directory (runs/run_XXX/design.mcap), a design run's "
+            "directory (design.mcap) nor an adaptation's (adapt.mcap); give an .mcap file or such a directory."
         )
     lf = read_log(p, topics=(), warn=False)
     kind = lf.kind
@@ -72,9 +76,11 @@ def detect_kind(path: str | os.PathLike[str]) -> tuple[str, Path]:
         return "run", p
     if kind == "design":
         return "design", p
+    if kind == "adapt":
+        return "adapt", p
     raise RecordingError(
-        f"The file '{p}' is a bnrobotics {kind or 'unknown'} log; views exist for run recordings (kind 'run') "
-        "and design search logs (kind 'design')."
+        f"The file '{p}' is a bnrobotics {kind or 'unknown'} log; views exist for run recordings (kind 'run'), "
+        "design search logs (kind 'design') and adaptation logs (kind 'adapt')."
     )
 
 
@@ -152,8 +158,8 @@ def convert(
     out = _check_out(out_rrd, overwrite)
     if analysis_dir is not None and kind != "run":
         raise ParameterError(
-            f"The 'analysis_dir' parameter applies to run recordings; '{mcap_path}' is a "
-            f"{'campaign directory' if kind == 'campaign' else 'design search log'}."
+            f"The 'analysis_dir' parameter applies to run recordings; '{mcap_path}' is "
+            f"{ {'campaign': 'a campaign directory', 'adapt': 'an adaptation log'}.get(kind, 'a design search log') }."
         )
     payload: Any
     if kind == "run":
@@ -172,6 +178,12 @@ def convert(
         search = read_search(source)
         blueprint = search_blueprint(search_layout(search))
         payload = search
+    elif kind == "adapt":
+        from design.adapt import read_adaptation
+        from bnanalysis.views.adapt_view import adapt_blueprint, adapt_layout
+
+        payload = read_adaptation(source)
+        blueprint = adapt_blueprint(adapt_layout(payload[1]))
     else:
         from bnanalysis.views.search_view import campaign_layout
 
@@ -201,6 +213,10 @@ def convert(
             from bnanalysis.views.search_view import log_search
 
             log_search(rec, payload)
+        elif kind == "adapt":
+            from bnanalysis.views.adapt_view import log_adaptation
+
+            log_adaptation(rec, *payload)
         else:
             from bnanalysis.views.search_view import log_campaign
 
