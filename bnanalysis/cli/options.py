@@ -209,8 +209,9 @@ def task_def(args):
 
     t = get_task(task_name(args))
     try:
-        t = t.replace(world=world_config(args))
-        if t.NAME == "clap-light":
+        if hasattr(args, "speed"):  # commands without the world options (analyze, view) use the task's defaults
+            t = t.replace(world=world_config(args))
+        if t.NAME == "clap-light" and hasattr(args, "light_code"):
             t = t.replace(coupling=coupling_config(args))
     except ParameterError as exc:
         raise _cli_error(exc, _WORLD_OPTIONS) from None

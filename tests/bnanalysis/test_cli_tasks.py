@@ -77,3 +77,27 @@ def test_campaign_of_the_obstacle_task(tmp_path, capsys):
     assert "task obstacles: successful (median training and test error < 0.5, assumed): " in shown
     assert json.loads((out / "runs" / "run_001" / "result.json").read_text())["task"]["name"] == "obstacles"
     assert (out / "runs.csv").is_file() and (out / "figure4_training.png").is_file()
+
+
+@pytest.mark.slow  # the transition graph of 256 words has 65,280 edges (written as GraphML and JSON)
+def test_analyze_an_obstacle_network_by_its_task(tmp_path):
+    import pandas as pd
+
+    from design.baselines import avoider_network
+    from sim.network_io import save_network
+
+    f = tmp_path / "avoider.json"
+    save_network(avoider_network(), f)
+    out = tmp_path / "a"
+    assert main(["analyze", str(f), "--task", "obstacles", "--out", str(out), "-q"]) == 0
+    t = pd.read_csv(out / "attractors.csv", dtype=str)
+    free = t[t["word"].isna()]  # the autonomous landscape (no input clamped): all 2^10 states in one basin
+    assert free["basin_size"].tolist() == ["1024"]
+    t = t[t["word"].notna()]
+    assert len(t) == 256 and set(t["period"]) == {"1"}  # one fixed point under each of the 2^8 proximity words
+    for _, row in t.iterrows():
+        bits = [int(b) for b in row["word"][1:]]  # prox1..prox8 = ps0..ps7
+        right_front, left_front = bits[0] or bits[1], bits[6] or bits[7]
+        wheels = "b01" if right_front else ("b10" if left_front else "b11")
+        assert row["outputs"] == wheels, row["word"]
+        assert row["states"][1:9] == row["word"][1:]  # the clamped sensor nodes x1..x8 hold the word
