@@ -35,7 +35,7 @@ from logs.errors import ParameterError
 from sim.network_io import load_network
 from sim.update import UpdateScheme
 
-__all__ = ["DEFAULT_SCHEMES", "SchemeComparison", "compare_schemes", "cross_test", "scheme_table", "scheme_dir", "clopper_pearson"]
+__all__ = ["DEFAULT_SCHEMES", "SchemeComparison", "compare_schemes", "cross_test", "scheme_table", "scheme_dir"]
 
 DEFAULT_SCHEMES: tuple[str, ...] = ("synchronous", "random-order", "random-node", "count:5", "noisy:0.01")
 """The schemes compared by default (command-line forms of :meth:`sim.update.UpdateScheme.parse`)."""
@@ -45,16 +45,6 @@ def scheme_dir(scheme: UpdateScheme | str) -> str:
     """Directory name of a scheme's campaign: ``synchronous``, ``random-order``, ``count_5``, ``synchronous_flip_0.01``."""
     s = UpdateScheme.parse(scheme) if isinstance(scheme, str) else scheme
     return str(s).replace("+", "_").replace(":", "_")
-
-
-def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
-    """Exact (Clopper-Pearson) interval of a binomial proportion ``k / n`` (scipy's ``binomtest``)."""
-    from scipy.stats import binomtest
-
-    if n == 0:
-        return (float("nan"), float("nan"))
-    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=level, method="exact")
-    return float(ci.low), float(ci.high)
 
 
 @dataclass
@@ -146,14 +136,18 @@ def scheme_table(cross: pd.DataFrame, *, baseline: str = "synchronous") -> pd.Da
     test of the success counts against the networks designed under ``baseline`` tested the same way.
 
     A second comparison, paired, is the diagonal against the off-diagonal: ``kept`` counts the networks
-    successful as designed that stay successful under the test scheme.
+    successful as designed that stay successful under the test scheme, ``gained`` those successful only
+    under the test scheme, and ``mcnemar_p`` is the exact McNemar test of the same networks tested as
+    designed against tested under the test scheme (:func:`design.stats.mcnemar`; 1 on the diagonal).
     """
     from scipy.stats import fisher_exact
+
+    from design.stats import count_ci, mcnemar
 
     rows = []
     for (d, t), g in cross.groupby(["design", "test"], sort=False):
         k, n = int(g["success"].sum()), len(g)
-        lo, hi = clopper_pearson(k, n)
+        lo, hi = count_ci(k, n)
         base = cross[(cross["design"] == baseline) & (cross["test"] == t)]
         if d == baseline or base.empty:
             p = float("nan")
@@ -161,11 +155,15 @@ def scheme_table(cross: pd.DataFrame, *, baseline: str = "synchronous") -> pd.Da
             kb, nb = int(base["success"].sum()), len(base)
             p = float(fisher_exact([[k, n - k], [kb, nb - kb]]).pvalue)
         own = cross[(cross["design"] == d) & (cross["test"] == d)].set_index("run")["success"]
-        kept = int((g.set_index("run")["success"] & own.reindex(g["run"]).fillna(False).to_numpy()).sum())
+        here = g.set_index("run")["success"].to_numpy(dtype=bool)
+        as_designed = own.reindex(g["run"]).fillna(False).to_numpy(dtype=bool)
+        kept = int((here & as_designed).sum())
+        lost, gained = int((as_designed & ~here).sum()), int((here & ~as_designed).sum())
         rows.append({"design": d, "test": t, "runs": n, "successful": k, "rate": k / n if n else float("nan"),
                      "ci_low": lo, "ci_high": hi, "good": int(g["good"].sum()), "phototaxis_only": int(g["phototaxis_only"].sum()),
                      "median_test": float(g["test_median"].median()), "fisher_p": p,
-                     "successful_as_designed": int(own.sum()), "kept": kept})
+                     "successful_as_designed": int(own.sum()), "kept": kept, "gained": gained,
+                     "mcnemar_p": mcnemar(lost, gained)})
     return pd.DataFrame(rows)
 
 

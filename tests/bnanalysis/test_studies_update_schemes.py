@@ -6,7 +6,8 @@ import pandas as pd
 import pytest
 from scipy.stats import binomtest, fisher_exact
 
-from bnanalysis.studies.update_schemes import clopper_pearson, scheme_dir, scheme_table
+from bnanalysis.studies.update_schemes import scheme_dir, scheme_table
+from design.stats import count_ci as clopper_pearson
 from logs.errors import ParameterError
 from bnanalysis.studies.update_schemes import cross_test
 
@@ -30,7 +31,9 @@ def test_scheme_table_counts_intervals_and_fisher():
     assert (s["ci_low"], s["ci_high"]) == pytest.approx(tuple(binomtest(2, 4).proportion_ci(method="exact")))
     assert pd.isna(s["fisher_p"])
     a = t.loc[("synchronous", "random-order")]
-    assert (a["successful"], a["kept"]) == (1, 1)
+    assert (a["successful"], a["kept"], a["gained"]) == (1, 1, 0)
+    # paired: the same 4 networks, run 1 lost and none gained -> exact McNemar p = binomtest(1, 1) = 1
+    assert a["mcnemar_p"] == pytest.approx(binomtest(1, 1, 0.5).pvalue) and s["mcnemar_p"] == 1.0
     r = t.loc[("random-order", "random-order")]
     assert r["successful"] == 3 and r["fisher_p"] == pytest.approx(fisher_exact([[3, 1], [1, 3]]).pvalue)
     from bnanalysis.studies.update_schemes import SchemeComparison
