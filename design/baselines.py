@@ -364,7 +364,7 @@ def evaluate_baselines(config, *, n_random: int = 30, search_runs: int = 10, bud
         if workers == 0 and not scheduler:
             found = [_search_task(cfg, s, budget) for s in sseeds]
         else:
-            from design.campaign import dask_client
+            from design.cluster import dask_client
 
             client, cluster = dask_client(scheduler, workers)
             try:

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from design.cluster import SchedulerError, dask_client
 from design.config import DesignConfig
 from design.figures import figure4
 from design.pipeline import design_run, load_result
@@ -94,10 +95,6 @@ def _set_stats(p: dict[str, np.ndarray]) -> dict:
             "median_photo": np.nan, "median_anti": np.nan, "behaviour": None}
 
 
-class SchedulerError(BNRoboticsError, OSError):
-    """The Dask scheduler cannot be reached."""
-
-
 @dataclass
 class CampaignResult:
     """Tables and paths of a finished (or partly finished) campaign."""
@@ -114,48 +111,6 @@ class CampaignResult:
 def _run_one(config_dict: dict, seed: int, run_dir: str, run_id: int, record: bool) -> dict:
     """Worker task: one design run (importable, so Dask can pickle it)."""
     return design_run(DesignConfig.from_dict(config_dict), seed, run_dir, record=record, run_id=run_id)
-
-
-def dask_client(scheduler: str | None, workers: int, *, dashboard: bool = False):
-    """A Dask client and its cluster (None on an existing scheduler).
-
-    On the scheduler at ``scheduler`` (a clear error within seconds if it is unreachable), else on a new
-    LocalCluster of ``workers`` processes that listens on 127.0.0.1 only.  Its dashboard is served (on
-    127.0.0.1, a free port) only when ``dashboard`` is true, which needs bokeh (the ``dashboard`` extra).
-    The worker processes ignore SIGINT: Ctrl-C reaches this process alone, which stops the work and
-    closes the cluster, instead of every worker printing a traceback.
-    """
-    import signal
-    import threading
-
-    from dask.distributed import Client, LocalCluster
-
-    logging.getLogger("distributed").setLevel(logging.WARNING)  # dask's INFO chatter is not for users
-
-    if scheduler:
-        try:
-            return Client(scheduler, timeout="5s"), None
-        except (OSError, TimeoutError) as exc:
-            raise SchedulerError(f"The 'scheduler' address {scheduler!r} cannot be reached: {exc}.") from None
-    if dashboard:
-        try:
-            import bokeh  # noqa: F401
-        except ImportError:
-            raise ParameterError("The Dask dashboard needs bokeh: pip install 'bnrobotics[dashboard]' (or run without the dashboard).") from None
-    # the scheduler always starts an HTTP server (health, metrics); "127.0.0.1:0": loopback only, a free port
-    kwargs = dict(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                  dashboard_address="127.0.0.1:0", worker_dashboard_address=None,
-                  scheduler_kwargs={"dashboard": bool(dashboard)}, silence_logs=logging.WARNING)
-    main_thread = threading.current_thread() is threading.main_thread()
-    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None  # inherited by the spawned workers
-    try:
-        cluster = LocalCluster(**kwargs)
-    finally:
-        if main_thread:
-            signal.signal(signal.SIGINT, old)
-    if dashboard:
-        log.warning("Dask dashboard: %s", cluster.dashboard_link)
-    return Client(cluster), cluster
 
 
 def _check_campaign_file(out: Path, header: dict) -> None:

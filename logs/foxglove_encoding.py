@@ -30,6 +30,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from logs.packed import PackedMessages
+
 __all__ = [
     "POSES_IN_FRAME_SCHEMA",
     "SCENE_UPDATE_SCHEMA",
@@ -226,11 +228,9 @@ class PoseInFrameEncoder:
 
         Returns
         -------
-        logs.logfile.PackedMessages
+        logs.packed.PackedMessages
             The n messages end to end, and their lengths.
         """
-        from logs.logfile import PackedMessages
-
         t = np.asarray(time_ns, dtype=np.uint64)
         n = t.size
         sec, nsec = t // np.uint64(1_000_000_000), t % np.uint64(1_000_000_000)

@@ -43,6 +43,7 @@ from mcap.writer import CompressionType, Writer
 from logs.atomic import fsync_dir, check_writable, partial_path
 from logs.errors import ParameterError, RecordingError, TruncatedRecordingWarning
 from logs.foxglove_encoding import ProtobufSchema
+from logs.packed import PackedMessages
 from logs.jsonable import json_dumps
 from logs.tables import (
     BLOCK_ENCODING,
@@ -218,28 +219,6 @@ class _BulkWriter(Writer):
         st.message_end_time = max(st.message_end_time, t_max)
         st.channel_message_counts[channel_id] += k
         st.message_count += k
-
-
-class PackedMessages(NamedTuple):
-    """Variable-length messages packed end to end: ``data`` (uint8, 1-D) and each message's length."""
-
-    data: np.ndarray
-    lengths: np.ndarray
-
-    @classmethod
-    def of(cls, messages: list[bytes]) -> PackedMessages:
-        """Pack a list of bytes."""
-        return cls(np.frombuffer(b"".join(messages), np.uint8), np.fromiter(map(len, messages), np.int64, len(messages)))
-
-    @property
-    def starts(self) -> np.ndarray:
-        """Offset of each message in ``data``."""
-        s = np.zeros(len(self.lengths), np.int64)
-        np.cumsum(self.lengths[:-1], out=s[1:])
-        return s
-
-    def __len__(self) -> int:  # type: ignore[override]
-        return len(self.lengths)
 
 
 Payloads = "np.ndarray | PackedMessages | list[bytes]"

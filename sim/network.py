@@ -31,6 +31,9 @@ import numpy as np
 from logs.errors import NetworkFormatError, ParameterError
 from sim.rng import as_generator
 
+JSON_FORMAT = "bnrobotics.network"
+"""The ``format`` tag of the network JSON (:meth:`BooleanNetwork.to_dict`, :mod:`sim.network_io`)."""
+
 __all__ = ["BooleanNetwork", "random_network"]
 
 
@@ -299,10 +302,18 @@ class BooleanNetwork:
         return f"BooleanNetwork(n={self.n}, {ks}, inputs={list(self._inputs)}, outputs={list(self._outputs)})"
 
     def to_dict(self) -> dict[str, Any]:
-        """Lossless JSON-serialisable description (see :mod:`sim.network_io`)."""
-        from sim.network_io import network_to_dict
-
-        return network_to_dict(self)
+        """Lossless JSON-serialisable description (the network JSON format of :mod:`sim.network_io`)."""
+        return {
+            "format": JSON_FORMAT,
+            "version": 1,
+            "n": self.n,
+            "names": list(self.names),
+            "regulators": [list(r) for r in self.regulators],
+            "tables": [t.astype(int).tolist() for t in self.tables],
+            "inputs": list(self.inputs),
+            "outputs": list(self.outputs),
+            "metadata": self.metadata,
+        }
 
 
 def random_network(

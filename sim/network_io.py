@@ -33,7 +33,7 @@ import numpy as np
 
 from logs.atomic import atomic_write_text
 from logs.errors import NetworkFormatError
-from sim.network import BooleanNetwork
+from sim.network import JSON_FORMAT, BooleanNetwork
 
 __all__ = [
     "network_to_dict",
@@ -46,23 +46,13 @@ __all__ = [
     "save_network",
 ]
 
-FORMAT = "bnrobotics.network"
+FORMAT = JSON_FORMAT
 
 
 # ---------------------------------------------------------------------------- JSON
 def network_to_dict(net: BooleanNetwork) -> dict[str, Any]:
-    """JSON-serialisable dict describing ``net`` losslessly."""
-    return {
-        "format": FORMAT,
-        "version": 1,
-        "n": net.n,
-        "names": list(net.names),
-        "regulators": [list(r) for r in net.regulators],
-        "tables": [t.astype(int).tolist() for t in net.tables],
-        "inputs": list(net.inputs),
-        "outputs": list(net.outputs),
-        "metadata": net.metadata,
-    }
+    """JSON-serialisable dict describing ``net`` losslessly (:meth:`BooleanNetwork.to_dict`)."""
+    return net.to_dict()
 
 
 def network_from_dict(d: Any) -> BooleanNetwork:

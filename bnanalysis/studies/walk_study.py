@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from design.campaign import dask_client
+from design.cluster import dask_client
 from design.config import DesignConfig
 from logs.atomic import atomic_write, atomic_write_text
 from logs.errors import ParameterError
