@@ -122,6 +122,8 @@ class Sweep:
     table: pd.DataFrame
     out: Path
     failed: dict
+    reused: int = 0
+    """Finished runs found in the cells and kept (not computed again) by this invocation."""
 
 
 def _check_sweep_file(out: Path, header: dict) -> None:
@@ -147,6 +149,7 @@ def run_sweep(
     record: bool = False,
     progress: Callable[[str, int, dict | None], None] | None = None,
     dashboard: bool = False,
+    planned: Callable[[int, int], None] | None = None,
 ) -> Sweep:
     """Run (or resume) one campaign of ``runs`` runs per cell of ``grid``; write ``sweep.csv`` and ``sweep.png``.
 
@@ -164,6 +167,9 @@ def run_sweep(
         Also record each final network's trials to MCAP.
     progress : callable, optional
         ``progress(cell, run, result_or_None)`` after each run.
+    planned : callable, optional
+        ``planned(to_run, reused)`` once, before any run starts: the runs to compute and the finished
+        runs kept from an earlier invocation.
 
     Raises
     ------
@@ -186,12 +192,15 @@ def run_sweep(
     # run-major order (run 0 of every cell, then run 1, ...): an interrupted sweep has paired runs in
     # every cell, not whole cells and empty ones; a run's result does not depend on when it runs
     jobs.sort(key=lambda job: job.run)
+    reused = len(configs) * int(runs) - len(jobs)
+    if planned is not None:
+        planned(len(jobs), reused)
     cb = (lambda job, res: progress(job.out.name, job.run, res)) if progress else None
     failed = execute_runs(by_dir, jobs, workers=workers, scheduler=scheduler, record=record, progress=cb, dashboard=dashboard)
     for d in by_dir:
         summarise(d, runs, {r: m for (dd, r), m in failed.items() if dd == d})
     table = sweep_table(out, settings, runs)
-    return Sweep(table, out, failed)
+    return Sweep(table, out, failed, reused)
 
 
 def sweep_table(out: str | os.PathLike, settings: Sequence[Mapping] | None = None, runs: int | None = None) -> pd.DataFrame:

@@ -90,9 +90,15 @@ def cmd_sweep(args) -> int:
     base = options.design_config(args)
     n_cells = len(cells(grid))
     bar = options.progress(args, n_cells * args.runs, "sweep", unit="runs")
+
+    def planned(to_run: int, reused: int) -> None:
+        if reused:
+            bar.update(reused)  # the bar counts every run of the sweep, finished before or now
+            options.say(args, f"resuming: {reused} finished run{'s' if reused != 1 else ''} in {args.out} kept, {to_run} to compute")
+
     try:
         sw = run_sweep(base, grid, args.out, runs=args.runs, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
-                       record=args.record, dashboard=args.dashboard, progress=lambda c, i, r: bar.update(1))
+                       record=args.record, dashboard=args.dashboard, progress=lambda c, i, r: bar.update(1), planned=planned)
     finally:
         bar.close()
     t = sw.table

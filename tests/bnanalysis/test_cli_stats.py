@@ -33,7 +33,8 @@ def test_sweep_and_generalise_commands(tmp_path, capsys):
     t = pd.read_csv(out / "sweep.csv")
     assert t["cell"].tolist() == ["speed=0.02", "speed=0.03"] and t["runs"].tolist() == [2, 2]
     assert (out / "sweep.png").is_file() and (out / "cells" / "speed=0.03" / "runs.csv").is_file()
-    assert main(argv) == 0  # resumes: nothing left to do, the same table
+    assert main(argv[:-1]) == 0  # resumes: nothing left to do, the same table
+    assert "resuming: 4 finished runs in " in capsys.readouterr().out
     pd.testing.assert_frame_equal(pd.read_csv(out / "sweep.csv"), t)
     assert main(["generalise", str(out / "cells" / "speed=0.02"), "--out", str(tmp_path / "g"), "-q"]) == 0
     g = pd.read_csv(tmp_path / "g" / "generalisation_summary.csv")

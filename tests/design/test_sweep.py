@@ -56,8 +56,10 @@ def test_sweep_cells_are_campaigns_and_it_resumes(tmp_path):
     # resume: only the missing run is done again, and the table is the same
     (tmp_path / "sw" / "cells" / "speed=0.02" / "runs" / "run_001" / "result.json").unlink()
     seen.clear()
-    sw2 = run_sweep(tiny(), grid, tmp_path / "sw", runs=2, seed=4, workers=0, progress=lambda c, i, r: seen.append((c, i)))
-    assert seen == [("speed=0.02", 1)]
+    plan = []
+    sw2 = run_sweep(tiny(), grid, tmp_path / "sw", runs=2, seed=4, workers=0, progress=lambda c, i, r: seen.append((c, i)),
+                    planned=lambda todo, kept: plan.append((todo, kept)))
+    assert seen == [("speed=0.02", 1)] and plan == [(1, 3)] and sw2.reused == 3
     pd.testing.assert_frame_equal(sw2.table, t)
     pd.testing.assert_frame_equal(sweep_table(tmp_path / "sw"), t)
     with pytest.raises(ParameterError, match="different seed"):
