@@ -72,13 +72,21 @@ class SchemeComparison:
         """The summary table as Markdown."""
         t = self.table
         cols = ["designed under", "tested under", "runs", "successful", "rate", "95 % CI (exact)", "median test E < 0.11",
-                "phototaxis only", "median of median test E", "Fisher p vs synchronous design"]
+                "phototaxis only", "median of median test E", "Fisher p vs synchronous design",
+                "kept / successful as designed", "McNemar p vs as designed (paired)"]
         lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+
+        def fmt_p(v) -> str:
+            return "–" if np.isnan(v) else (f"{v:.3f}" if v >= 0.001 else "< 0.001")
+
         for _, r in t.iterrows():
-            p = "–" if np.isnan(r["fisher_p"]) else (f"{r['fisher_p']:.3f}" if r["fisher_p"] >= 0.001 else "< 0.001")
+            same = r["design"] == r["test"]
+            mc = "–" if same or "mcnemar_p" not in r else fmt_p(float(r["mcnemar_p"]))
+            kept = "–" if same or "kept" not in r else f"{int(r['kept'])} / {int(r['successful_as_designed'])}"
             lines.append(
                 f"| {r['design']} | {r['test']} | {r['runs']} | {r['successful']} | {r['rate']:.2f} | "
-                f"[{r['ci_low']:.2f}, {r['ci_high']:.2f}] | {r['good']} | {r['phototaxis_only']} | {r['median_test']:.3f} | {p} |"
+                f"[{r['ci_low']:.2f}, {r['ci_high']:.2f}] | {r['good']} | {r['phototaxis_only']} | {r['median_test']:.3f} | "
+                f"{fmt_p(r['fisher_p'])} | {kept} | {mc} |"
             )
         return "\n".join(lines)
 

@@ -38,6 +38,8 @@ def test_scheme_table_counts_intervals_and_fisher():
     assert r["successful"] == 3 and r["fisher_p"] == pytest.approx(fisher_exact([[3, 1], [1, 3]]).pvalue)
     from bnanalysis.studies.update_schemes import SchemeComparison
 
+    md = SchemeComparison(cross(rows), scheme_table(cross(rows)), None).markdown().splitlines()
+    assert md[2].endswith("| – | – | – |") and md[3].endswith(f"| – | 1 / 2 | {binomtest(1, 1, 0.5).pvalue:.3f} |")
     m = SchemeComparison(cross(rows), scheme_table(cross(rows)), None).matrix().splitlines()
     assert m[2] == "| synchronous | 2/4 * | 1/4 |" and m[3] == "| random-order | 3/4 | 3/4 * |"
     rs = t.loc[("random-order", "synchronous")]
