@@ -13,7 +13,9 @@ Synchronous, exhaustive (:func:`exhaustive_basins`, :func:`exhaustive_maps`)
     a *functional graph*, each component holding exactly one cycle.  A compiled walk visits each
     state once, closing a new cycle when it meets its own path and joining a known basin
     otherwise; attractors are then numbered by their smallest state and each cycle is listed
-    from it in the order of the dynamics.
+    from it in the order of the dynamics.  A small state space takes plain numpy instead
+    (:func:`bnanalysis.vectorised.decompose`, repeated squaring of the map), with identical results
+    and without loading numba.
 Synchronous, sampled (:func:`sampled_basins`)
     Random initial states iterated to their cycle (Brent's algorithm); counts per cycle.
 Asynchronous (:func:`asynchronous_state_graph`, :func:`asynchronous_basins`)
@@ -35,10 +37,9 @@ Examples
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
-from bnanalysis.dynamics import Clamping, find_cycles, orbit, successor_maps
+from bnanalysis.dynamics import Clamping, find_cycles, orbit, successor_maps, use_numpy
 
 __all__ = [
     "exhaustive_basins",
@@ -51,91 +52,8 @@ __all__ = [
 
 
 # ---------------------------------------------------------------------------- synchronous, exhaustive
-@nb.njit(cache=True)
-def _decompose(succ, label, dist, path):
-    """Fill ``label`` (attractor id in order of discovery) and ``dist``; return the number of attractors."""
-    S = succ.shape[0]
-    for s in range(S):
-        label[s] = -1
-    n_att = 0
-    for s0 in range(S):
-        if label[s0] != -1:
-            continue
-        L = 0
-        s = s0
-        while label[s] == -1:  # -2 marks the current path
-            label[s] = -2
-            path[L] = s
-            L += 1
-            s = succ[s]
-        if label[s] == -2:  # closed a new cycle at s
-            a = n_att
-            n_att += 1
-            p = L - 1
-            while path[p] != s:
-                p -= 1
-            for q in range(p, L):
-                label[path[q]] = a
-                dist[path[q]] = 0
-            L = p
-            d = 0
-        else:  # joined a known basin
-            a = label[s]
-            d = dist[s]
-        for q in range(L - 1, -1, -1):
-            d += 1
-            label[path[q]] = a
-            dist[path[q]] = d
-    return n_att
-
-
-@nb.njit(cache=True, parallel=True)
-def _decompose_all(succ):
-    W, S = succ.shape
-    label = np.empty((W, S), np.int32)
-    dist = np.empty((W, S), np.int32)
-    n_att = np.empty(W, np.int64)
-    for w in nb.prange(W):
-        path = np.empty(S, np.int32)
-        n_att[w] = _decompose(succ[w], label[w], dist[w], path)
-    return label, dist, n_att
-
-
-@nb.njit(cache=True)
-def _canonicalize(succ, label, dist, n_att):
-    """Renumber attractors by smallest state (in place); return cycles (flat, offsets) and basin sizes."""
-    S = succ.shape[0]
-    first = np.full(n_att, -1, np.int64)
-    period = np.zeros(n_att, np.int64)
-    for s in range(S):
-        if dist[s] == 0:
-            a = label[s]
-            period[a] += 1
-            if first[a] < 0:
-                first[a] = s
-    order = np.argsort(first)
-    newid = np.empty(n_att, np.int32)
-    for i in range(n_att):
-        newid[order[i]] = i
-    basin = np.zeros(n_att, np.int64)
-    for s in range(S):
-        a = newid[label[s]]
-        label[s] = a
-        basin[a] += 1
-    off = np.zeros(n_att + 1, np.int64)
-    for i in range(n_att):
-        off[i + 1] = off[i] + period[order[i]]
-    cyc = np.empty(off[n_att], np.int64)
-    for i in range(n_att):
-        s = first[order[i]]
-        for q in range(off[i], off[i + 1]):
-            cyc[q] = s
-            s = succ[s]
-    return cyc, off, basin
-
-
 def exhaustive_basins(
-    cl: Clamping, bases: np.ndarray
+    cl: Clamping, bases: np.ndarray, *, kernel: str = "auto"
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[np.ndarray, np.ndarray, np.ndarray]]]:
     """Every synchronous attractor and exact basin, for every word.
 
@@ -144,6 +62,9 @@ def exhaustive_basins(
     cl : Clamping
     bases : ndarray of shape (W, f), dtype=int64
         From :meth:`Clamping.bases` (f <= 31).
+    kernel : {"auto", "numpy", "compiled"}, default="auto"
+        ``"auto"``: plain numpy up to :data:`bnanalysis.dynamics.NUMPY_MAX_STATES` (word, state)
+        pairs, else the compiled walk; both give identical arrays.
 
     Returns
     -------
@@ -154,15 +75,24 @@ def exhaustive_basins(
         ``cycles[offsets[i]:offsets[i + 1]]`` (int64 local states) is attractor ``i`` in the
         order of the dynamics from its smallest state; ``basin_sizes[i]`` its basin size.
     """
-    succ = successor_maps(cl, bases)
-    label, dist, n_att = _decompose_all(succ)
-    cycles = [_canonicalize(succ[w], label[w], dist[w], n_att[w]) for w in range(succ.shape[0])]
+    bases = np.ascontiguousarray(bases, np.int64)
+    if use_numpy(bases.shape[0] << cl.n_free, kernel):
+        from bnanalysis import vectorised
+
+        succ = successor_maps(cl, bases, kernel="numpy")
+        label, dist, cycles = vectorised.decompose(succ)
+        return succ, label, dist, cycles
+    from bnanalysis import compiled
+
+    succ = successor_maps(cl, bases, kernel="compiled")
+    label, dist, n_att = compiled.decompose_all(succ)
+    cycles = [compiled.canonicalize(succ[w], label[w], dist[w], n_att[w]) for w in range(succ.shape[0])]
     return succ, label, dist, cycles
 
 
-def exhaustive_maps(cl: Clamping, bases: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def exhaustive_maps(cl: Clamping, bases: np.ndarray, *, kernel: str = "auto") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The per-state maps of :func:`exhaustive_basins` only (successor, attractor id, distance)."""
-    succ, label, dist, _ = exhaustive_basins(cl, bases)
+    succ, label, dist, _ = exhaustive_basins(cl, bases, kernel=kernel)
     return succ, label, dist
 
 
@@ -204,59 +134,6 @@ def sampled_basins(
 
 
 # ---------------------------------------------------------------------------- asynchronous
-@nb.njit(cache=True)
-def _async_edges(base, nf, pos, sh, tab, f):
-    S = np.int64(1) << f
-    indptr = np.zeros(S + 1, np.int64)
-    buf = np.empty(S * max(f, 1), np.int32)
-    e = 0
-    for s in range(S):
-        for a in range(f):
-            r = base[a]
-            for j in range(nf[a]):
-                r |= ((s >> pos[a, j]) & 1) << sh[a, j]
-            if np.int64(tab[a, r]) != ((s >> a) & 1):
-                buf[e] = s ^ (np.int64(1) << a)
-                e += 1
-        indptr[s + 1] = e
-    return indptr, buf[:e].copy()
-
-
-@nb.njit(cache=True)
-def _reverse_bfs(rptr, ridx, att_states, att_off, S):
-    """Weak basin sizes; per state the number of attractors reachable and the last one."""
-    n_att = att_off.shape[0] - 1
-    stamp = np.full(S, -1, np.int32)
-    nreach = np.zeros(S, np.int32)
-    last = np.full(S, -1, np.int32)
-    weak = np.zeros(n_att, np.int64)
-    queue = np.empty(S, np.int64)
-    for a in range(n_att):
-        head = 0
-        tail = 0
-        for q in range(att_off[a], att_off[a + 1]):
-            s = att_states[q]
-            stamp[s] = a
-            queue[tail] = s
-            tail += 1
-        while head < tail:
-            s = queue[head]
-            head += 1
-            for q in range(rptr[s], rptr[s + 1]):
-                t = ridx[q]
-                if stamp[t] != a:
-                    stamp[t] = a
-                    queue[tail] = t
-                    tail += 1
-        weak[a] = tail
-        for q in range(tail):
-            s = queue[q]
-            nreach[s] += 1
-            last[s] = a
-    strong = np.where(nreach == 1, last, -1).astype(np.int32)
-    return weak, strong
-
-
 def asynchronous_state_graph(cl: Clamping, base: np.ndarray) -> "csr_matrix":
     """The general asynchronous state graph of the free nodes under one word.
 
@@ -272,7 +149,9 @@ def asynchronous_state_graph(cl: Clamping, base: np.ndarray) -> "csr_matrix":
         Entry ``(s, t)`` is 1 when updating one free node takes local state ``s`` to ``t != s``.
     """
     f = cl.n_free
-    indptr, idx = _async_edges(np.ascontiguousarray(base, np.int64), cl.nf, cl.pos, cl.sh, cl.tab, np.int64(f))
+    from bnanalysis import compiled
+
+    indptr, idx = compiled.async_edges(np.ascontiguousarray(base, np.int64), cl.nf, cl.pos, cl.sh, cl.tab, np.int64(f))
     S = 1 << f
     from scipy.sparse import csr_matrix  # scipy where the asynchronous graph is built, not at import
 
@@ -318,7 +197,9 @@ def asynchronous_basins(
     att_off = np.zeros(comp_ids.size + 1, np.int64)
     att_off[1:] = np.cumsum(np.bincount(att_of_state, minlength=comp_ids.size))
     gt = g.T.tocsr()
-    weak, strong = _reverse_bfs(gt.indptr.astype(np.int64), gt.indices.astype(np.int64), att_states, att_off, np.int64(S))
+    from bnanalysis import compiled
+
+    weak, strong = compiled.reverse_bfs(gt.indptr.astype(np.int64), gt.indices.astype(np.int64), att_states, att_off, np.int64(S))
     strong_size = np.bincount(strong[strong >= 0], minlength=comp_ids.size).astype(np.int64)
     return att_states, att_off, strong_size, weak, strong
 

@@ -4,9 +4,11 @@ A *clamping* fixes some nodes (for the robot: the input nodes).  Each free node'
 is then the OR of a constant part, read from the clamped regulators and the clamped values (the
 input word), and a part read from the free regulators of the local state.  :class:`Clamping`
 holds the free-regulator positions and shifts once per network; :meth:`Clamping.bases` turns
-input words into the constant parts, one row per word.  The numba kernels below evaluate the
+input words into the constant parts, one row per word.  The functions below evaluate the
 update on local states (see :mod:`bnanalysis.state_space`): a whole successor map for exhaustive
-work, or a batch of states for sampling and measures.
+work, or a batch of states for sampling and measures; a small job runs plain numpy
+(:mod:`bnanalysis.vectorised`), a large one the numba kernels (:mod:`bnanalysis.compiled`), chosen
+by size (:data:`NUMPY_MAX_STATES`) with identical results.
 
 Examples
 --------
@@ -22,12 +24,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 
 from sim.network import BooleanNetwork
 
-__all__ = ["Clamping", "successor_maps", "step_states", "find_cycles", "orbit"]
+__all__ = ["Clamping", "successor_maps", "step_states", "find_cycles", "orbit", "use_numpy", "NUMPY_MAX_STATES", "KERNELS"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,126 +129,23 @@ class Clamping:
         return out
 
 
-@nb.njit(cache=True, inline="always")
-def _next(s, base, nf, pos, sh, tab):
-    ns = np.int64(0)
-    for a in range(nf.shape[0]):
-        r = base[a]
-        for j in range(nf[a]):
-            r |= ((s >> pos[a, j]) & 1) << sh[a, j]
-        ns |= np.int64(tab[a, r]) << a
-    return ns
-
-
-_BLOCK = 1 << 12
-
-
-@nb.njit(cache=True, parallel=True)
-def _successor_maps(bases, nf, pos, sh, tab, f):
-    W = bases.shape[0]
-    S = np.int64(1) << f
-    out = np.empty((W, S), np.int32)
-    nblk = (S + _BLOCK - 1) // _BLOCK
-    for b in nb.prange(W * nblk):
-        w = b // nblk
-        lo = (b % nblk) * _BLOCK
-        hi = min(lo + _BLOCK, S)
-        base = bases[w]
-        for s in range(lo, hi):
-            out[w, s] = _next(s, base, nf, pos, sh, tab)
-    return out
-
-
-@nb.njit(cache=True, parallel=True)
-def _step_states(states, bases, which, nf, pos, sh, tab):
-    out = np.empty(states.shape[0], np.int64)
-    for i in nb.prange(states.shape[0]):
-        out[i] = _next(states[i], bases[which[i]], nf, pos, sh, tab)
-    return out
-
-
-# ---------------------------------------------------------------------------- bit-sliced successor maps
-# 64 consecutive local states s = 64 q + t are evaluated at once: bit t of a uint64 "lane vector"
-# is the value in state 64 q + t.  Local bit p < 6 of the state has the fixed lane pattern _LOW[p];
-# a bit p >= 6 is constant over the 64 lanes (bit p - 6 of q).  Each free node's function of its
-# free regulators (the clamped ones resolved by the word, :func:`_effective`) is evaluated on the
-# lane vectors by a multiplexer tree, and the f result vectors are transposed back to 64 ints.
-_LOW = np.array(
-    [0xAAAAAAAAAAAAAAAA, 0xCCCCCCCCCCCCCCCC, 0xF0F0F0F0F0F0F0F0, 0xFF00FF00FF00FF00, 0xFFFF0000FFFF0000, 0xFFFFFFFF00000000],
-    dtype=np.uint64,
-)
-_QB = 64  # groups of 64 states per parallel task
 #: Above this many free regulators per node the multiplexer tree (2**k work) loses to the per-state kernel.
 SLICED_MAX_K = 8
 
+NUMPY_MAX_STATES = 1 << 21
+"""Largest number of (word, local state) pairs that the plain numpy kernels (:mod:`bnanalysis.vectorised`)
+take; above it the compiled kernels (:mod:`bnanalysis.compiled`) do, which cost about a second and a half
+of start-up (loading numba and its cache) but run many times faster.  Both give identical arrays."""
 
-@nb.njit(cache=True)
-def _effective(bases, nf, sh, tab):
-    """Truth tables over the free regulators only (bit j of the index = free regulator j), per word."""
-    W, f = bases.shape
-    kmax = 0
-    for a in range(f):
-        kmax = max(kmax, nf[a])
-    eff = np.zeros((W, f, 1 << kmax), np.uint8)
-    for w in range(W):
-        for a in range(f):
-            for r in range(1 << nf[a]):
-                row = bases[w, a]
-                for j in range(nf[a]):
-                    row |= ((r >> j) & 1) << sh[a, j]
-                eff[w, a, r] = tab[a, row]
-    return eff
+KERNELS = ("auto", "numpy", "compiled")
+"""Choices of the ``kernel`` parameter of the dynamics and basin functions: ``"auto"`` chooses by size."""
 
 
-@nb.njit(cache=True, parallel=True)
-def _successor_maps_sliced(eff, nf, pos, f, low):
-    W = eff.shape[0]
-    S = np.int64(1) << f
-    out = np.empty((W, S), np.int32)
-    nq = max(S >> 6, 1)
-    lanes = min(S, 64)
-    nblk = (nq + _QB - 1) // _QB
-    allones = np.uint64(0xFFFFFFFFFFFFFFFF)
-    zero = np.uint64(0)
-    M = eff.shape[2]
-    for b in nb.prange(W * nblk):
-        w = b // nblk
-        q0 = (b % nblk) * _QB
-        q1 = min(q0 + _QB, nq)
-        vals = np.empty(M, np.uint64)
-        X = np.empty(M, np.uint64)
-        res = np.empty(f, np.uint64)
-        acc = np.empty(64, np.int64)
-        for q in range(q0, q1):
-            for a in range(f):
-                k = nf[a]
-                for j in range(k):
-                    p = pos[a, j]
-                    if p < 6:
-                        X[j] = low[p]
-                    elif (q >> (p - 6)) & 1:
-                        X[j] = allones
-                    else:
-                        X[j] = zero
-                for r in range(1 << k):
-                    vals[r] = allones if eff[w, a, r] else zero
-                for j in range(k - 1, -1, -1):  # resolve free regulator j: vals[r] <- X_j ? vals[r + h] : vals[r]
-                    h = 1 << j
-                    x = X[j]
-                    nx_ = ~x
-                    for r in range(h):
-                        vals[r] = (x & vals[r + h]) | (nx_ & vals[r])
-                res[a] = vals[0]
-            for t in range(64):
-                acc[t] = 0
-            for a in range(f):
-                r = res[a]
-                for t in range(64):
-                    acc[t] |= np.int64((r >> np.uint64(t)) & np.uint64(1)) << a
-            s0 = q << 6
-            for t in range(lanes):
-                out[w, s0 + t] = acc[t]
-    return out
+def use_numpy(size: int, kernel: str = "auto") -> bool:
+    """Whether a job of ``size`` states runs the numpy kernels (``kernel="auto"``: up to :data:`NUMPY_MAX_STATES`)."""
+    if kernel not in KERNELS:
+        raise ValueError(f"kernel must be one of {KERNELS}; got {kernel!r}")
+    return kernel == "numpy" or (kernel == "auto" and size <= NUMPY_MAX_STATES)
 
 
 def successor_maps(cl: Clamping, bases: np.ndarray, *, kernel: str = "auto") -> np.ndarray:
@@ -258,10 +156,12 @@ def successor_maps(cl: Clamping, bases: np.ndarray, *, kernel: str = "auto") -> 
     cl : Clamping
     bases : ndarray of shape (W, f), dtype=int64
         From :meth:`Clamping.bases`.
-    kernel : {"auto", "sliced", "reference"}, default="auto"
-        ``"sliced"`` evaluates 64 states at once on bit vectors; ``"reference"`` evaluates one
-        state at a time (readable; the tests check that both agree).  ``"auto"`` uses the sliced
-        kernel unless a node has more than :data:`SLICED_MAX_K` free regulators.
+    kernel : {"auto", "numpy", "compiled", "sliced", "reference"}, default="auto"
+        ``"numpy"``: the plain numpy kernel (no numba); ``"sliced"`` evaluates 64 states at once on
+        bit vectors (compiled); ``"reference"`` one state at a time (compiled, readable); the tests
+        check that all agree.  ``"auto"`` uses numpy up to :data:`NUMPY_MAX_STATES` states in all,
+        else ``"compiled"``: the sliced kernel unless a node has more than :data:`SLICED_MAX_K` free
+        regulators.
 
     Returns
     -------
@@ -270,15 +170,22 @@ def successor_maps(cl: Clamping, bases: np.ndarray, *, kernel: str = "auto") -> 
     """
     bases = np.ascontiguousarray(bases, np.int64)
     f = cl.n_free
-    if kernel == "auto":
+    if kernel in ("auto", "numpy") and use_numpy(bases.shape[0] << f, kernel):
+        from bnanalysis import vectorised
+
+        return vectorised.successor_maps(bases, cl.nf, cl.pos, cl.sh, cl.tab, f)
+    from bnanalysis import compiled
+
+    if kernel in ("auto", "compiled"):
         kernel = "sliced" if f and int(cl.nf.max()) <= SLICED_MAX_K else "reference"
     if kernel == "sliced" and f:
-        eff = _effective(bases, cl.nf, cl.sh, cl.tab)
-        return _successor_maps_sliced(eff, cl.nf, cl.pos, np.int64(f), _LOW)
-    return _successor_maps(bases, cl.nf, cl.pos, cl.sh, cl.tab, np.int64(f))
+        eff = compiled.effective_tables(bases, cl.nf, cl.sh, cl.tab)
+        return compiled.successor_maps_sliced(eff, cl.nf, cl.pos, np.int64(f), compiled.LOW)
+    return compiled.successor_maps_reference(bases, cl.nf, cl.pos, cl.sh, cl.tab, np.int64(f))
 
 
-def step_states(cl: Clamping, bases: np.ndarray, states: np.ndarray, which: np.ndarray | None = None) -> np.ndarray:
+def step_states(cl: Clamping, bases: np.ndarray, states: np.ndarray, which: np.ndarray | None = None, *,
+                kernel: str = "auto") -> np.ndarray:
     """One synchronous step of many local states.
 
     Parameters
@@ -289,6 +196,8 @@ def step_states(cl: Clamping, bases: np.ndarray, states: np.ndarray, which: np.n
         Local states (f <= 62).
     which : ndarray of shape (M,), dtype=int64, optional
         Row of ``bases`` (the word) for each state; default all 0.
+    kernel : {"auto", "numpy", "compiled"}, default="auto"
+        ``"auto"``: numpy up to :data:`NUMPY_MAX_STATES` states, else compiled (identical results).
 
     Returns
     -------
@@ -296,69 +205,18 @@ def step_states(cl: Clamping, bases: np.ndarray, states: np.ndarray, which: np.n
     """
     states = np.ascontiguousarray(states, np.int64)
     which = np.zeros(states.shape[0], np.int64) if which is None else np.ascontiguousarray(which, np.int64)
-    return _step_states(states, np.ascontiguousarray(bases, np.int64), which, cl.nf, cl.pos, cl.sh, cl.tab)
+    bases = np.ascontiguousarray(bases, np.int64)
+    if use_numpy(states.shape[0], kernel):
+        from bnanalysis import vectorised
 
+        return vectorised.step_states(states, bases, which, cl.nf, cl.pos, cl.sh, cl.tab)
+    from bnanalysis import compiled
 
-@nb.njit(cache=True, parallel=True)
-def _find_cycles(states, base, nf, pos, sh, tab, max_steps):
-    M = states.shape[0]
-    rep = np.empty(M, np.int64)
-    period = np.empty(M, np.int64)
-    transient = np.empty(M, np.int64)
-    for i in nb.prange(M):
-        x0 = states[i]
-        # Brent: the period lam
-        power = np.int64(1)
-        lam = np.int64(1)
-        tort = x0
-        hare = _next(x0, base, nf, pos, sh, tab)
-        steps = np.int64(1)
-        while tort != hare and steps <= max_steps:
-            if power == lam:
-                tort = hare
-                power *= 2
-                lam = 0
-            hare = _next(hare, base, nf, pos, sh, tab)
-            lam += 1
-            steps += 1
-        if tort != hare:
-            rep[i] = -1
-            period[i] = -1
-            transient[i] = -1
-            continue
-        # the transient mu: hare lam steps ahead of tort, both from x0
-        tort = x0
-        hare = x0
-        for _ in range(lam):
-            hare = _next(hare, base, nf, pos, sh, tab)
-        mu = np.int64(0)
-        while tort != hare:
-            tort = _next(tort, base, nf, pos, sh, tab)
-            hare = _next(hare, base, nf, pos, sh, tab)
-            mu += 1
-        best = hare
-        y = _next(hare, base, nf, pos, sh, tab)
-        for _ in range(lam - 1):
-            if y < best:
-                best = y
-            y = _next(y, base, nf, pos, sh, tab)
-        rep[i] = best
-        period[i] = lam
-        transient[i] = mu
-    return rep, period, transient
-
-
-@nb.njit(cache=True)
-def _orbit(x, period, base, nf, pos, sh, tab):
-    out = np.empty(period, np.int64)
-    for q in range(period):
-        out[q] = x
-        x = _next(x, base, nf, pos, sh, tab)
-    return out
+    return compiled.step_states(states, bases, which, cl.nf, cl.pos, cl.sh, cl.tab)
 
 
 def find_cycles(cl: Clamping, base: np.ndarray, states: np.ndarray, max_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Iterate local states until they cycle (Brent's algorithm), under one word.
+    """Iterate local states until they cycle (Brent's algorithm), under one word (compiled).
 
     Parameters
     ----------
@@ -379,11 +237,15 @@ def find_cycles(cl: Clamping, base: np.ndarray, states: np.ndarray, max_steps: i
     transient : ndarray of shape (M,), dtype=int64
         Steps from the initial state to the first state on the cycle (-1 likewise).
     """
-    return _find_cycles(
+    from bnanalysis import compiled
+
+    return compiled.find_cycles(
         np.ascontiguousarray(states, np.int64), np.ascontiguousarray(base, np.int64), cl.nf, cl.pos, cl.sh, cl.tab, np.int64(max_steps)
     )
 
 
 def orbit(cl: Clamping, base: np.ndarray, state: int, length: int) -> np.ndarray:
-    """``length`` successive local states from ``state`` (included): ndarray of shape (length,), int64."""
-    return _orbit(np.int64(state), np.int64(length), np.ascontiguousarray(base, np.int64), cl.nf, cl.pos, cl.sh, cl.tab)
+    """``length`` successive local states from ``state`` (included): ndarray of shape (length,), int64 (compiled)."""
+    from bnanalysis import compiled
+
+    return compiled.orbit(np.int64(state), np.int64(length), np.ascontiguousarray(base, np.int64), cl.nf, cl.pos, cl.sh, cl.tab)

@@ -456,6 +456,16 @@ class _CompileNote:
         self.names: list[str] = []
 
     def __enter__(self):
+        self._ctx = None
+        self._watch = None
+        if "numba" in sys.modules:
+            self._listen()
+        else:  # numba costs a second to import: listen only once something imports it
+            self._watch = _AfterImport("numba", self._listen)
+            sys.meta_path.insert(0, self._watch)
+        return self
+
+    def _listen(self) -> None:
         from numba.core import event
 
         note = self
@@ -478,9 +488,12 @@ class _CompileNote:
 
         self._ctx = event.install_listener("numba:compile", Listener())
         self._ctx.__enter__()
-        return self
 
     def __exit__(self, *exc) -> None:
+        if self._watch is not None and self._watch in sys.meta_path:
+            sys.meta_path.remove(self._watch)
+        if self._ctx is None:
+            return
         self._ctx.__exit__(*exc)
         if self.names:
             from numba.core import config
@@ -489,6 +502,37 @@ class _CompileNote:
             say(self.args, f"bnrobot {self.args.command}: numba compiled {len(self.names)} function"
                            f"{'s' if len(self.names) != 1 else ''} in {self.seconds:.1f} s, cached in {where}",
                 file=sys.stderr)
+
+
+class _AfterImport:
+    """A one-shot import hook: ``callback()`` runs right after the module ``name`` has been imported."""
+
+    def __init__(self, name: str, callback) -> None:
+        self.name = name
+        self.callback = callback
+
+    def find_spec(self, fullname, path, target=None):
+        if fullname != self.name:
+            return None
+        sys.meta_path.remove(self)
+        for finder in sys.meta_path:
+            spec = finder.find_spec(fullname, path, target) if hasattr(finder, "find_spec") else None
+            if spec is not None:
+                break
+        else:
+            return None
+        loader, callback = spec.loader, self.callback
+
+        class Loader:
+            def create_module(self, spec):
+                return loader.create_module(spec)
+
+            def exec_module(self, module):
+                loader.exec_module(module)
+                callback()
+
+        spec.loader = Loader()
+        return spec
 
 
 def _dispatcher_name(disp) -> str:
