@@ -27,8 +27,9 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
 
 from logs.atomic import atomic_write_text
 from logs.errors import ParameterError
@@ -38,7 +39,10 @@ from sim.network import BooleanNetwork
 from bnanalysis.basins import exhaustive_maps, strong_basin_map
 from bnanalysis.dynamics import Clamping, find_cycles
 from bnanalysis.state_space import StateSpace, parse_state, parse_word, state_string, word_string
-from bnanalysis.tables import read_table_csv, write_table_csv
+from bnanalysis.tables import read_table_csv, write_rows_csv, write_table_csv
+
+if TYPE_CHECKING:  # pandas only where a table is made or read
+    import pandas as pd
 
 __all__ = [
     "Attractor",
@@ -353,8 +357,8 @@ class WordLandscape:
         return ids.reshape(x.shape), np.where(ids >= 0, tr, -1).reshape(x.shape)
 
     # ------------------------------------------------------------------ export
-    def table(self) -> pd.DataFrame:
-        """One row per attractor; columns :data:`ATTRACTOR_COLUMNS`."""
+    def rows(self) -> list[dict[str, Any]]:
+        """One dict per attractor, keys :data:`ATTRACTOR_COLUMNS` (the rows of :meth:`table`)."""
         n = self.space.n
         rows = []
         for a in self.attractors:
@@ -376,7 +380,13 @@ class WordLandscape:
                     "behaviour": a.behaviour,
                 }
             )
-        return pd.DataFrame(rows, columns=list(ATTRACTOR_COLUMNS))
+        return rows
+
+    def table(self) -> pd.DataFrame:
+        """One row per attractor; columns :data:`ATTRACTOR_COLUMNS`."""
+        import pandas as pd
+
+        return pd.DataFrame(self.rows(), columns=list(ATTRACTOR_COLUMNS))
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form (attractors, not per-state maps)."""
@@ -517,6 +527,8 @@ class Landscape:
 
     def table(self) -> pd.DataFrame:
         """The attractor table: one row per attractor of every word (columns :data:`ATTRACTOR_COLUMNS`)."""
+        import pandas as pd
+
         parts = [wl.table() for wl in self]
         if not parts:
             return pd.DataFrame(columns=list(ATTRACTOR_COLUMNS))
@@ -632,8 +644,15 @@ def read_landscape_json(path: str | os.PathLike[str]) -> Landscape:
 
 
 def write_attractors_csv(landscape: Landscape, path: str | os.PathLike[str], *, overwrite: bool = True) -> None:
-    """Write the attractor table (:meth:`Landscape.table`) as CSV (atomically; bit strings prefixed ``b``, see :mod:`bnanalysis.tables`)."""
-    write_table_csv(landscape.table(), path, overwrite=overwrite)
+    """Write the attractor table (:meth:`Landscape.table`) as CSV (atomically; bit strings prefixed ``b``, see :mod:`bnanalysis.tables`).
+
+    The rows are written without pandas (:func:`bnanalysis.tables.write_rows_csv`, the same bytes);
+    a landscape with an attractor-less word goes through pandas' concatenation rules.
+    """
+    if any(wl.n_attractors == 0 for wl in landscape):
+        write_table_csv(landscape.table(), path, overwrite=overwrite)
+        return
+    write_rows_csv([r for wl in landscape for r in wl.rows()], ATTRACTOR_COLUMNS, path, overwrite=overwrite)
 
 
 def read_attractors_csv(path: str | os.PathLike[str]) -> pd.DataFrame:

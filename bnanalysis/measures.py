@@ -33,25 +33,32 @@ import math
 from collections.abc import Sequence
 from itertools import combinations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
-import pandas as pd
 
 from logs.errors import ParameterError
 from sim.coupling import Coupling
 from sim.network import BooleanNetwork
 from sim.rng import as_generator
-from bnanalysis.dynamics import Clamping, step_states, successor_maps
+from bnanalysis.dynamics import Clamping, step_states, successor_maps, use_numpy
 from bnanalysis.landscape import Landscape, WordLandscape
 from bnanalysis.roles import resolve_roles
 from bnanalysis.state_space import parse_word
+
+if TYPE_CHECKING:  # pandas only where a table is returned
+    import pandas as pd
 
 __all__ = [
     "sensitivities",
     "average_sensitivity",
     "derrida_curve",
+    "derrida_rows",
     "attractor_robustness",
     "basin_entropy",
     "measures_table",
+    "measures_rows",
+    "DERRIDA_COLUMNS",
 ]
 
 
@@ -144,6 +151,32 @@ def derrida_curve(
 ) -> pd.DataFrame:
     """Derrida curve: mean Hamming distance after one synchronous step vs initial distance.
 
+    The table of :func:`derrida_rows` (same parameters and errors).
+    """
+    import pandas as pd
+
+    rows = derrida_rows(net, coupling, inputs=inputs, word=word, distances=distances, n_samples=n_samples, exact=exact,
+                        exact_budget=exact_budget, rng=rng)
+    return pd.DataFrame(rows, columns=DERRIDA_COLUMNS)
+
+
+DERRIDA_COLUMNS = ["d", "h_next", "sem", "rho", "rho_next", "n_pairs", "exact"]
+
+
+def derrida_rows(
+    net: BooleanNetwork,
+    coupling: Coupling | None = None,
+    *,
+    inputs: Sequence[int] | None = None,
+    word: str | Sequence[int] | None = None,
+    distances: Sequence[int] | None = None,
+    n_samples: int = 10_000,
+    exact: str | bool = "auto",
+    exact_budget: int = 1 << 22,
+    rng: np.random.Generator | int | None = None,
+) -> list[dict[str, Any]]:
+    """The rows (dicts) of :func:`derrida_curve`, without pandas.
+
     Parameters
     ----------
     net : BooleanNetwork
@@ -165,7 +198,7 @@ def derrida_curve(
 
     Returns
     -------
-    pandas.DataFrame
+    list of dict
         One row per ``d``: ``d``, ``h_next`` (mean distance after one step), ``sem`` (its
         standard error; 0 when exact), ``rho`` = d/f, ``rho_next`` = h_next/f, ``n_pairs``,
         ``exact`` (bool).
@@ -187,6 +220,9 @@ def derrida_curve(
         raise ParameterError(f"The 'exact' parameter must be 'auto', True or False; got {exact!r}.")
     g = as_generator(rng)
     succ = None
+    sampled = sum(1 for d in ds if not (f <= 25 and (exact is True or (exact == "auto" and (1 << f) * math.comb(f, d) <= exact_budget))))
+    # a step is a lookup in the successor map when the map is cheap and the samples many (same values either way)
+    by_map = f <= 25 and use_numpy(1 << f) and 2 * n_samples * sampled >= (1 << f) // 4
     rows = []
     for d in ds:
         pairs = (1 << f) * math.comb(f, d) if f <= 62 else math.inf
@@ -206,10 +242,15 @@ def derrida_curve(
             chosen = ranks[:, :d]
             mask = np.bitwise_or.reduce(np.left_shift(np.int64(1), chosen.astype(np.int64)), axis=1)
             y = x ^ mask
-            h = _popcount(step_states(cl, base[None, :], x) ^ step_states(cl, base[None, :], y)).astype(float)
+            if by_map:
+                if succ is None:
+                    succ = successor_maps(cl, base[None, :])[0].astype(np.int64)
+                h = _popcount(succ[x] ^ succ[y]).astype(float)
+            else:
+                h = _popcount(step_states(cl, base[None, :], x) ^ step_states(cl, base[None, :], y)).astype(float)
             mean, sem, npairs = float(h.mean()), float(h.std(ddof=1) / math.sqrt(h.size)) if h.size > 1 else 0.0, int(n_samples)
         rows.append({"d": d, "h_next": mean, "sem": sem, "rho": d / f, "rho_next": mean / f, "n_pairs": npairs, "exact": use_exact})
-    return pd.DataFrame(rows, columns=["d", "h_next", "sem", "rho", "rho_next", "n_pairs", "exact"])
+    return rows
 
 
 def _word_robustness(wl: WordLandscape) -> list[tuple[int, float, int]]:
@@ -243,6 +284,8 @@ def attractor_robustness(landscape: Landscape) -> pd.DataFrame:
     """
     if not isinstance(landscape, Landscape):
         raise ParameterError(f"The 'landscape' parameter must be a Landscape; got {type(landscape).__name__}.")
+    import pandas as pd
+
     rows = []
     for wl in landscape:
         for aid, r, nfl in _word_robustness(wl):
@@ -270,11 +313,24 @@ def basin_entropy(landscape: Landscape | WordLandscape, *, base: float = math.e)
         return float(-(p * np.log(p)).sum() / math.log(base)) + 0.0
     if not isinstance(landscape, Landscape):
         raise ParameterError(f"The 'landscape' parameter must be a Landscape or WordLandscape; got {type(landscape).__name__}.")
+    import pandas as pd
+
     return pd.Series({wl.word_string: basin_entropy(wl, base=base) for wl in landscape}, name="basin_entropy")
 
 
 def measures_table(landscape: Landscape, *, derrida: bool = True, n_samples: int = 2000, rng: np.random.Generator | int | None = None) -> pd.DataFrame:
     """The measures of every word of a landscape (and of the autonomous network), one row each.
+
+    The table of :func:`measures_rows` (same parameters).
+    """
+    import pandas as pd
+
+    return pd.DataFrame(measures_rows(landscape, derrida=derrida, n_samples=n_samples, rng=rng))
+
+
+def measures_rows(landscape: Landscape, *, derrida: bool = True, n_samples: int = 2000,
+                  rng: np.random.Generator | int | None = None) -> list[dict[str, Any]]:
+    """The rows (dicts) of :func:`measures_table`, without pandas.
 
     Parameters
     ----------
@@ -315,11 +371,11 @@ def measures_table(landscape: Landscape, *, derrida: bool = True, n_samples: int
         }
         if derrida:
             if wl.n_free >= 1:
-                dc = derrida_curve(net, inputs=landscape.inputs, word=word, distances=[d for d in (1, 2) if d <= wl.n_free],
-                                   n_samples=n_samples, rng=g)
-                row["derrida_1"] = float(dc["h_next"].iloc[0])
-                row["derrida_2"] = float(dc["h_next"].iloc[1]) if len(dc) > 1 else math.nan
+                dc = derrida_rows(net, inputs=landscape.inputs, word=word, distances=[d for d in (1, 2) if d <= wl.n_free],
+                                  n_samples=n_samples, rng=g)
+                row["derrida_1"] = float(dc[0]["h_next"])
+                row["derrida_2"] = float(dc[1]["h_next"]) if len(dc) > 1 else math.nan
             else:
                 row["derrida_1"] = row["derrida_2"] = math.nan
         rows.append(row)
-    return pd.DataFrame(rows)
+    return rows

@@ -26,12 +26,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from bnanalysis.attractors import synchronous_landscape
 from bnanalysis.landscape import Landscape, write_attractors_csv, write_landscape_json
-from bnanalysis.measures import derrida_curve, measures_table
-from bnanalysis.tables import write_table_csv
+from bnanalysis.measures import DERRIDA_COLUMNS, derrida_rows, measures_rows
+from bnanalysis.tables import write_rows_csv, write_table_csv
 from logs.atomic import atomic_write
 from logs.errors import ParameterError, RecordingError
 from sim.coupling import Coupling
@@ -39,7 +38,9 @@ from sim.network import BooleanNetwork
 from sim.network_io import load_network, network_from_dict
 from sim.update import UpdateScheme
 
-if TYPE_CHECKING:  # networkx-based modules are imported where they are needed
+if TYPE_CHECKING:  # pandas and networkx (a second together) are imported where they are needed
+    import pandas as pd
+
     from bnanalysis.reconstruction import Reconstruction
 
 __all__ = ["Analysis", "analyze", "complete_trials", "is_mcap", "load_subject", "recording_arrays", "MCAP_MAGIC"]
@@ -47,14 +48,20 @@ __all__ = ["Analysis", "analyze", "complete_trials", "is_mcap", "load_subject", 
 
 @dataclass
 class Analysis:
-    """What :func:`analyze` computed (also written to ``out``)."""
+    """What :func:`analyze` computed (also written to ``out``).
+
+    ``graph`` and ``measures`` are built on first use (networkx, pandas) from what was written:
+    :attr:`graph_records` and :attr:`measure_rows`.
+    """
 
     network: BooleanNetwork
     coupling: Coupling | None
     landscape: Landscape
-    graph: object | None = None
+    graph_records: tuple | None = None
+    """The transition (or perturbation) graph as records of :mod:`bnanalysis.graph_files`."""
     clap: pd.DataFrame | None = None
-    measures: pd.DataFrame | None = None
+    measure_rows: list | None = None
+    """The rows of :attr:`measures` (dicts)."""
     reconstruction: Reconstruction | None = None
     files: list[Path] = field(default_factory=list)
     autonomous: bool = False
@@ -63,6 +70,25 @@ class Analysis:
     """Whether the network declares no sensor/motor roles and came with no coupling (so it was analysed autonomously)."""
     update: UpdateScheme = field(default_factory=UpdateScheme)
     async_landscape: Landscape | None = None
+    _graph: object | None = field(default=None, repr=False)
+
+    @property
+    def graph(self):
+        """The transition graph (``networkx.MultiDiGraph``; the perturbation graph when autonomous), or None."""
+        if self._graph is None and self.graph_records is not None:
+            from bnanalysis.transitions import graph_from_records
+
+            self._graph = graph_from_records(self.graph_records)
+        return self._graph
+
+    @property
+    def measures(self) -> pd.DataFrame | None:
+        """The measures table (``measures.csv``), or None."""
+        if self.measure_rows is None:
+            return None
+        import pandas as pd
+
+        return pd.DataFrame(self.measure_rows)
 
     @property
     def update_note(self) -> str:
@@ -78,6 +104,11 @@ class Analysis:
 
 def _csv(df: pd.DataFrame, path: Path, files: list[Path]) -> None:
     write_table_csv(df, path)  # bit strings prefixed 'b', so that pandas and R read them as text
+    files.append(path)
+
+
+def _rows_csv(rows: list, columns, path: Path, files: list[Path]) -> None:
+    write_rows_csv(rows, columns, path)  # the bytes of _csv on the DataFrame of the rows, without pandas
     files.append(path)
 
 
@@ -189,24 +220,27 @@ def analyze(
     write_attractors_csv(land, out / "attractors.csv")
     files += [out / "landscape.json", out / "attractors.csv"]
     res = Analysis(net, coupling, land, files=files, autonomous=autonomous, roleless=roleless, update=update)
-    from bnanalysis.transitions import clap_transitions, perturbation_graph, transition_graph, write_transition_graphml, write_transition_json
+    from bnanalysis.graph_files import records_of
+    from bnanalysis.transitions import (clap_transitions, node_id, perturbation_records, transition_graph, write_transition_graphml,
+                                        write_transition_json)
 
     if autonomous:
-        res.graph = perturbation_graph(land)
-        write_transition_graphml(res.graph, out / "perturbations.graphml")
-        write_transition_json(res.graph, out / "perturbations.json")
+        res.graph_records = perturbation_records(land)
+        write_transition_graphml(res.graph_records, out / "perturbations.graphml")
+        write_transition_json(res.graph_records, out / "perturbations.json")
         files += [out / "perturbations.graphml", out / "perturbations.json"]
     else:
-        res.graph = transition_graph(land)
-        write_transition_graphml(res.graph, out / "transitions.graphml")
-        write_transition_json(res.graph, out / "transitions.json")
+        res._graph = transition_graph(land)
+        res.graph_records = records_of(res._graph, node_id)
+        write_transition_graphml(res.graph_records, out / "transitions.graphml")
+        write_transition_json(res.graph_records, out / "transitions.json")
         files += [out / "transitions.graphml", out / "transitions.json"]
         if coupling is not None and "sound" in coupling.role_nodes():  # only a task with a clap
             res.clap = clap_transitions(land)
             _csv(res.clap, out / "clap_transitions.csv", files)
-    res.measures = measures_table(land, rng=seed)
-    _csv(res.measures, out / "measures.csv", files)
-    _csv(derrida_curve(net, None, inputs=(), word=None, rng=seed), out / "derrida.csv", files)  # autonomous network
+    res.measure_rows = measures_rows(land, rng=seed)
+    _rows_csv(res.measure_rows, list(res.measure_rows[0]) if res.measure_rows else [], out / "measures.csv", files)
+    _rows_csv(derrida_rows(net, None, inputs=(), word=None, rng=seed), DERRIDA_COLUMNS, out / "derrida.csv", files)  # autonomous network
     if asynchronous or update.asynchronous:
         from bnanalysis.asynchronous import asynchronous_landscape
 

@@ -18,15 +18,19 @@ Examples
 
 from __future__ import annotations
 
+import csv
+import math
 import os
 import re
-from collections.abc import Iterable
-
-import pandas as pd
+from collections.abc import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING
 
 from logs.atomic import atomic_write
 
-__all__ = ["BITS_PREFIX", "BIT_COLUMNS", "mark_bits", "unmark_bits", "write_table_csv", "read_table_csv"]
+if TYPE_CHECKING:  # pandas (half a second to import) only where a DataFrame is made or read
+    import pandas as pd
+
+__all__ = ["BITS_PREFIX", "BIT_COLUMNS", "mark_bits", "unmark_bits", "write_table_csv", "write_rows_csv", "read_table_csv", "text_table"]
 
 #: Prefix of every bit string in a bit-string column of a CSV file.
 BITS_PREFIX = "b"
@@ -54,6 +58,8 @@ def _unmark(cell):
 
 def mark_bits(df: pd.DataFrame, columns: Iterable[str] | None = None) -> pd.DataFrame:
     """A copy of ``df`` with the bit strings of its bit-string columns prefixed (see the module docstring)."""
+    import pandas as pd
+
     cols = [c for c in df.columns if c in (BIT_COLUMNS if columns is None else set(columns))]
     out = df.copy()
     for c in cols:
@@ -64,6 +70,8 @@ def mark_bits(df: pd.DataFrame, columns: Iterable[str] | None = None) -> pd.Data
 
 def unmark_bits(df: pd.DataFrame, columns: Iterable[str] | None = None) -> pd.DataFrame:
     """Inverse of :func:`mark_bits` (cells that are not prefixed bit strings are left alone)."""
+    import pandas as pd
+
     cols = [c for c in df.columns if c in (BIT_COLUMNS if columns is None else set(columns))]
     out = df.copy()
     for c in cols:
@@ -83,8 +91,79 @@ def read_table_csv(path: str | os.PathLike[str], **kwargs) -> pd.DataFrame:
 
     Extra keyword arguments go to :func:`pandas.read_csv`.
     """
+    import pandas as pd
+
     df = pd.read_csv(path, **kwargs)
     for c in df.columns:
         if c in BIT_COLUMNS:
             df[c] = df[c].map(lambda v: "" if isinstance(v, float) and v != v else v)  # empty cell -> ''
     return unmark_bits(df)
+
+
+# ----------------------------------------------------------------------------- rows, without pandas
+def _kind(v) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "na"
+    if isinstance(v, bool) or (hasattr(v, "dtype") and v.dtype.kind == "b"):
+        return "bool"
+    if isinstance(v, int) or (hasattr(v, "dtype") and v.dtype.kind in "iu"):
+        return "int"
+    if isinstance(v, float) or (hasattr(v, "dtype") and v.dtype.kind == "f"):
+        return "float" if not math.isnan(float(v)) else "na"
+    if isinstance(v, str):
+        return "str"
+    raise TypeError(f"write_rows_csv writes str, bool, int, float and None cells; got {type(v).__name__}")
+
+
+def _column_kind(values: Sequence) -> str:
+    """How ``pandas.DataFrame(rows).to_csv`` writes a column: 'float' (int with NaN too), 'int', 'bool' or 'object'."""
+    kinds = {_kind(v) for v in values}
+    has_na = "na" in kinds
+    kinds.discard("na")
+    if kinds <= {"int", "float"} and kinds and (has_na or "float" in kinds):
+        return "float"
+    if kinds == {"int"}:
+        return "int"
+    if kinds == {"bool"} and not has_na:
+        return "bool"
+    return "object"
+
+
+def _cell(v, kind: str, bits: bool) -> str:
+    if _kind(v) == "na":
+        return ""
+    if kind == "float":
+        return repr(float(v))
+    if kind == "object" and isinstance(v, str) and bits:
+        return _mark(v)
+    return str(v)
+
+
+def write_rows_csv(rows: Sequence[Mapping], columns: Sequence[str], path: str | os.PathLike[str], *, overwrite: bool = True) -> None:
+    """Write rows (dicts) as :func:`write_table_csv` writes ``pandas.DataFrame(rows, columns=columns)``, byte for byte, without pandas.
+
+    Columns are typed as pandas types them (ints with a missing value become floats, written ``3.0``;
+    missing cells are empty; floats as ``repr``), bit strings prefixed.  Cells are str, bool, int,
+    float (numpy scalars too) or None.
+    """
+    cols = list(columns)
+    kinds = [_column_kind([r.get(c) for r in rows]) for c in cols]
+    bits = [c in BIT_COLUMNS for c in cols]
+    with atomic_write(path, "w", overwrite=overwrite, newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(cols)
+        for r in rows:
+            w.writerow([_cell(r.get(c), k, b) for c, k, b in zip(cols, kinds, bits)])
+
+
+def text_table(rows: Sequence[Mapping], columns: Sequence[str]) -> str:
+    """A plain text table of rows for the console: a header, right-aligned columns, floats to 6 significant digits."""
+    def fmt(v) -> str:
+        kind = _kind(v)
+        return "NaN" if kind == "na" else (f"{float(v):.6g}" if kind == "float" else str(v))
+
+    body = [[fmt(r.get(c)) for c in columns] for r in rows]
+    widths = [max([len(c)] + [len(line[i]) for line in body]) for i, c in enumerate(columns)]
+    lines = [" ".join(c.rjust(wd) for c, wd in zip(columns, widths))]
+    lines += [" ".join(x.rjust(wd) for x, wd in zip(line, widths)) for line in body]
+    return "\n".join(lines)

@@ -48,24 +48,30 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 import numpy as np
-import pandas as pd
 
 from logs.atomic import atomic_write, atomic_write_text
 from logs.errors import ParameterError
 from logs.jsonable import json_dumps
 from bnanalysis.dynamics import step_states
 from bnanalysis.landscape import Attractor, Landscape, WordLandscape
+from bnanalysis.graph_files import Records, graphml_bytes, node_link_dict, records_of
 from bnanalysis.state_space import word_string
+
+if TYPE_CHECKING:  # networkx and pandas (a second together) where a graph or a table is built
+    import networkx as nx
+    import pandas as pd
 
 __all__ = [
     "transition_graph",
     "transition_table",
     "clap_transitions",
     "perturbation_graph",
+    "perturbation_records",
+    "graph_from_records",
+    "node_id",
     "write_transition_graphml",
     "read_transition_graphml",
     "write_transition_json",
@@ -167,6 +173,8 @@ def transition_graph(landscape: Landscape, *, changes: str = "possible") -> nx.M
         raise ParameterError(f"The 'changes' parameter must be 'possible' or 'all'; got {changes!r}.")
     n = landscape.n
     wls = [wl for wl in landscape.words.values() if wl.possible or changes == "all"]
+    import networkx as nx
+
     g = nx.MultiDiGraph(changes=changes, n_nodes=n, inputs=" ".join(str(j) for j in landscape.inputs))
     for wl in wls:
         for a in wl.attractors:
@@ -196,6 +204,8 @@ def transition_table(graph: nx.MultiDiGraph) -> pd.DataFrame:
                      **{k: d[k] for k in _EDGE_ATTRS if k not in ("u", "u_prime")}})
     cols = ["word", "attractor", "word_after", "attractor_after", "behaviour", "behaviour_after",
             "fraction", "n_phases", "phases", "transient_mean", "transient_min", "transient_max"]
+    import pandas as pd
+
     return pd.DataFrame(rows, columns=cols)
 
 
@@ -265,6 +275,8 @@ def clap_transitions(landscape: Landscape, *, duration: int = 1, sound: int | No
                 })
     cols = ["word", "attractor", "behaviour", "clap_word", "attractor_after", "behaviour_after", "switched",
             "fraction", "n_phases", "phases", "transient_mean", "transient_min", "transient_max"]
+    import pandas as pd
+
     return pd.DataFrame(rows, columns=cols)
 
 
@@ -296,6 +308,27 @@ def perturbation_graph(landscape: Landscape | WordLandscape, *, word: str | None
     ParameterError
         If the landscape is asynchronous, or the word was not analysed.
     """
+    import networkx as nx
+
+    attrs, nodes, edges = _perturbations(landscape, word)
+    g = nx.MultiDiGraph(**attrs)
+    for node, d in nodes:
+        g.add_node(node, **d)
+    for u, v, key, d in edges:
+        g.add_edge(u, v, key=key, **d)
+    return g
+
+
+def perturbation_records(landscape: Landscape | WordLandscape, *, word: str | None = None) -> Records:
+    """:func:`perturbation_graph` as records of :mod:`bnanalysis.graph_files` (node ids ``"word:attractor"``), without networkx.
+
+    :func:`write_transition_graphml` and :func:`write_transition_json` write them as they write the graph.
+    """
+    attrs, nodes, edges = _perturbations(landscape, word)
+    return attrs, [(_node_id(v), d) for v, d in nodes], [(_node_id(u), _node_id(v), k, d) for u, v, k, d in edges]
+
+
+def _perturbations(landscape, word):
     if isinstance(landscape, Landscape):
         if landscape.update != "synchronous":
             raise ParameterError(f"The perturbation graph needs a synchronous landscape; got update={landscape.update!r}.")
@@ -310,9 +343,10 @@ def perturbation_graph(landscape: Landscape | WordLandscape, *, word: str | None
     else:
         raise ParameterError(f"The 'landscape' parameter must be a Landscape or WordLandscape; got {type(landscape).__name__}.")
     n, f = wl.space.n, wl.n_free
-    g = nx.MultiDiGraph(kind="perturbations", word=wl.word_string, n_nodes=n)
-    for a in wl.attractors:
-        g.add_node((wl.word_string, a.id), **_node_attrs(wl, a, n))
+    w = wl.word_string
+    nodes = [((w, a.id), _node_attrs(wl, a, n)) for a in wl.attractors]
+    edges = []
+    unknown = False
     for a in wl.attractors:
         local = wl.space.to_local(np.array(a.states, np.int64))
         flips = (local[:, None] ^ (np.int64(1) << np.arange(f, dtype=np.int64))[None, :]).reshape(-1)
@@ -321,13 +355,14 @@ def perturbation_graph(landscape: Landscape | WordLandscape, *, word: str | None
             sel = ids == b
             d = dists[sel]
             known = d[d >= 0]
-            if b < 0 and (wl.word_string, -1) not in g:
-                g.add_node((wl.word_string, -1), **_unknown_attrs(wl))
+            if b < 0 and not unknown:
+                nodes.append(((w, -1), _unknown_attrs(wl)))
+                unknown = True
             frac = int(sel.sum()) / flips.size
-            g.add_edge((wl.word_string, a.id), (wl.word_string, int(b)), key="flip", weight=frac, fraction=frac,
-                       n_flips=int(sel.sum()), transient_mean=float(known.mean()) if known.size else -1.0,
-                       transient_min=int(known.min()) if known.size else -1, transient_max=int(known.max()) if known.size else -1)
-    return g
+            edges.append(((w, a.id), (w, int(b)), "flip", {
+                "weight": frac, "fraction": frac, "n_flips": int(sel.sum()), "transient_mean": float(known.mean()) if known.size else -1.0,
+                "transient_min": int(known.min()) if known.size else -1, "transient_max": int(known.max()) if known.size else -1}))
+    return {"kind": "perturbations", "word": w, "n_nodes": n}, nodes, edges
 
 
 # ---------------------------------------------------------------------------- files
@@ -340,14 +375,34 @@ def _parse_node_id(text: str) -> tuple[str, int]:
     return w, int(a)
 
 
-def transition_graph_to_dict(graph: nx.MultiDiGraph) -> dict[str, Any]:
+node_id = _node_id
+"""The id of a graph node ``(word, attractor)`` in the files: ``"word:attractor"``."""
+
+
+def graph_from_records(records: Records) -> nx.MultiDiGraph:
+    """The networkx multigraph of records with ``"word:attractor"`` ids (nodes back to ``(word, attractor)``)."""
+    import networkx as nx
+
+    attrs, nodes, edges = records
+    g = nx.MultiDiGraph(**attrs)
+    for v, d in nodes:
+        g.add_node(_parse_node_id(v), **d)
+    for u, v, key, d in edges:
+        g.add_edge(_parse_node_id(u), _parse_node_id(v), key=key, **d)
+    return g
+
+
+def _records(graph: nx.MultiDiGraph | Records) -> Records:
+    return graph if isinstance(graph, tuple) else records_of(graph, _node_id)
+
+
+def transition_graph_to_dict(graph: nx.MultiDiGraph | Records) -> dict[str, Any]:
     """networkx node-link form, node ids ``"word:attractor"``, plus ``"format": "bnrobotics.transitions"`` and ``"version": 2``.
 
     ``networkx.node_link_graph(d)`` reads it back as a directed multigraph with the same nodes,
-    edges (keys included) and attributes.
+    edges (keys included) and attributes.  ``graph`` may also be records (:func:`perturbation_records`).
     """
-    h = nx.relabel_nodes(graph, _node_id, copy=True)
-    return {"format": FORMAT, "version": 2, **nx.node_link_data(h, edges="edges")}
+    return {"format": FORMAT, "version": 2, **node_link_dict(_records(graph))}
 
 
 def transition_graph_from_dict(d: Mapping[str, Any]) -> nx.MultiDiGraph:
@@ -361,6 +416,8 @@ def transition_graph_from_dict(d: Mapping[str, Any]) -> nx.MultiDiGraph:
     if not isinstance(d, Mapping) or d.get("format") != FORMAT:
         got = d.get("format") if isinstance(d, Mapping) else type(d).__name__
         raise ParameterError(f"A transition-graph JSON must have \"format\": \"{FORMAT}\"; got {got!r}.")
+    import networkx as nx
+
     body = {"directed": True, "multigraph": True, **{k: v for k, v in d.items() if k not in ("format", "version")}}
     h = nx.node_link_graph(body, directed=True, multigraph=True, edges="edges")
     if not (h.is_directed() and h.is_multigraph()):
@@ -368,8 +425,8 @@ def transition_graph_from_dict(d: Mapping[str, Any]) -> nx.MultiDiGraph:
     return nx.relabel_nodes(h, _parse_node_id, copy=True)
 
 
-def write_transition_json(graph: nx.MultiDiGraph, path: str | os.PathLike[str], *, overwrite: bool = True) -> None:
-    """Write a transition graph as JSON (atomically)."""
+def write_transition_json(graph: nx.MultiDiGraph | Records, path: str | os.PathLike[str], *, overwrite: bool = True) -> None:
+    """Write a transition graph (or its records) as JSON (atomically)."""
     atomic_write_text(path, json_dumps(transition_graph_to_dict(graph), name="graph", indent=1) + "\n", overwrite=overwrite)
 
 
@@ -383,11 +440,14 @@ def read_transition_json(path: str | os.PathLike[str]) -> nx.MultiDiGraph:
     return transition_graph_from_dict(d)
 
 
-def write_transition_graphml(graph: nx.MultiDiGraph, path: str | os.PathLike[str], *, overwrite: bool = True) -> None:
-    """Write a transition graph as GraphML (atomically); node ids are ``"word:attractor"``."""
-    h = nx.relabel_nodes(graph, _node_id, copy=True)
+def write_transition_graphml(graph: nx.MultiDiGraph | Records, path: str | os.PathLike[str], *, overwrite: bool = True) -> None:
+    """Write a transition graph (or its records) as GraphML (atomically); node ids are ``"word:attractor"``.
+
+    The bytes are those of ``networkx.write_graphml`` without lxml (:mod:`bnanalysis.graph_files`).
+    """
+    data = graphml_bytes(_records(graph))
     with atomic_write(path, "wb", overwrite=overwrite) as f:
-        nx.write_graphml(h, f)
+        f.write(data)
 
 
 def read_transition_graphml(path: str | os.PathLike[str]) -> nx.MultiDiGraph:
@@ -396,6 +456,8 @@ def read_transition_graphml(path: str | os.PathLike[str]) -> nx.MultiDiGraph:
     GraphML keeps attribute types but not that ``word`` is a bit string: words are re-padded
     from the node ids.
     """
+    import networkx as nx
+
     h = nx.read_graphml(path, force_multigraph=True)
     g = nx.relabel_nodes(h, _parse_node_id, copy=True)
     for k in ("node_default", "edge_default"):

@@ -87,7 +87,7 @@ def step_states(states: np.ndarray, bases: np.ndarray, which: np.ndarray, nf: np
     """
     out = np.zeros(states.shape[0], np.int64)
     for a in range(nf.shape[0]):
-        row = bases[which, a].copy()
+        row = bases[which, a]
         for j in range(int(nf[a])):
             row |= ((states >> pos[a, j]) & 1) << sh[a, j]
         out |= tab[a][row].astype(np.int64) << a

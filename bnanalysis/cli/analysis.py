@@ -139,12 +139,15 @@ def _summary(args, res, out: Path) -> None:
         c = res.clap
         options.say(args, f"\nclap transitions: {int(c['switched'].sum())} of {len(c)} (attractor, phase-group) outcomes switch attractor; "
                     f"behaviours after a clap: {', '.join(sorted(set(c['behaviour_after'].astype(str)))[:6])}")
-    if res.measures is not None:
-        cols = [col for col in ("word", "n_attractors", "basin_entropy", "mean_robustness", "average_sensitivity", "derrida_1") if col in res.measures]
-        m = res.measures
-        if "possible" in m and not args.all_words:
-            m = m[m["possible"].fillna(True).astype(bool)]
-        options.say(args, "\nmeasures:\n" + m[cols].to_string(index=False, max_rows=40))
+    if res.measure_rows:
+        from bnanalysis.tables import text_table
+
+        rows = res.measure_rows
+        cols = [col for col in ("word", "n_attractors", "basin_entropy", "mean_robustness", "average_sensitivity", "derrida_1") if col in rows[0]]
+        if not args.all_words:
+            rows = [r for r in rows if r.get("possible") is not False]
+        more = f"\n... {len(rows) - 40} more in measures.csv" if len(rows) > 40 else ""
+        options.say(args, "\nmeasures:\n" + text_table(rows[:40], cols) + more)
     if res.reconstruction is not None:
         st = res.reconstruction.steps
         options.say(args, f"\nreconstruction: {len(st)} steps, {100 * st['on_attractor'].mean():.0f}% on an attractor, "
