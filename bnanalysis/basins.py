@@ -63,8 +63,8 @@ def exhaustive_basins(
     bases : ndarray of shape (W, f), dtype=int64
         From :meth:`Clamping.bases` (f <= 31).
     kernel : {"auto", "numpy", "compiled"}, default="auto"
-        ``"auto"``: plain numpy up to :data:`bnanalysis.dynamics.NUMPY_MAX_STATES` (word, state)
-        pairs, else the compiled walk; both give identical arrays.
+        ``"auto"``: plain numpy for a small job in a short process (:func:`bnanalysis.dynamics.use_numpy`),
+        else the compiled walk; both give identical arrays.
 
     Returns
     -------

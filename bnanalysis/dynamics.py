@@ -21,6 +21,7 @@ Examples
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -28,7 +29,8 @@ import numpy as np
 
 from sim.network import BooleanNetwork
 
-__all__ = ["Clamping", "successor_maps", "step_states", "find_cycles", "orbit", "use_numpy", "NUMPY_MAX_STATES", "KERNELS"]
+__all__ = ["Clamping", "successor_maps", "step_states", "find_cycles", "orbit", "use_numpy", "NUMPY_MAX_STATES", "NUMPY_BUDGET_STATES",
+           "KERNELS"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,19 +135,37 @@ class Clamping:
 SLICED_MAX_K = 8
 
 NUMPY_MAX_STATES = 1 << 21
-"""Largest number of (word, local state) pairs that the plain numpy kernels (:mod:`bnanalysis.vectorised`)
-take; above it the compiled kernels (:mod:`bnanalysis.compiled`) do, which cost about a second and a half
-of start-up (loading numba and its cache) but run many times faster.  Both give identical arrays."""
+"""Largest job, in (word, local state) pairs, that the plain numpy kernels (:mod:`bnanalysis.vectorised`)
+take under ``kernel="auto"``; above it the compiled kernels (:mod:`bnanalysis.compiled`) do.  Loading
+numba and their cache costs a process about a second and a half, more than numpy needs for 2**21
+states, but the compiled kernels then run several times faster.  Both give identical arrays."""
+
+NUMPY_BUDGET_STATES = 1 << 23
+"""Most states the numpy kernels take in one process under ``kernel="auto"``: a process that analyses
+more (a study, a benchmark) has repaid numba's start-up, and the compiled kernels take over.  Once
+:mod:`bnanalysis.compiled` is imported they take everything."""
 
 KERNELS = ("auto", "numpy", "compiled")
 """Choices of the ``kernel`` parameter of the dynamics and basin functions: ``"auto"`` chooses by size."""
 
+_numpy_states = 0  # states the numpy kernels took so far in this process under "auto"
+
 
 def use_numpy(size: int, kernel: str = "auto") -> bool:
-    """Whether a job of ``size`` states runs the numpy kernels (``kernel="auto"``: up to :data:`NUMPY_MAX_STATES`)."""
+    """Whether a job of ``size`` states runs the numpy kernels.
+
+    ``kernel="auto"``: yes up to :data:`NUMPY_MAX_STATES` states, while the process has given numpy
+    fewer than :data:`NUMPY_BUDGET_STATES` in all and has not loaded the compiled kernels.
+    """
+    global _numpy_states
     if kernel not in KERNELS:
         raise ValueError(f"kernel must be one of {KERNELS}; got {kernel!r}")
-    return kernel == "numpy" or (kernel == "auto" and size <= NUMPY_MAX_STATES)
+    if kernel != "auto":
+        return kernel == "numpy"
+    if size > NUMPY_MAX_STATES or "bnanalysis.compiled" in sys.modules or _numpy_states + size > NUMPY_BUDGET_STATES:
+        return False
+    _numpy_states += size
+    return True
 
 
 def successor_maps(cl: Clamping, bases: np.ndarray, *, kernel: str = "auto") -> np.ndarray:
@@ -159,9 +179,9 @@ def successor_maps(cl: Clamping, bases: np.ndarray, *, kernel: str = "auto") -> 
     kernel : {"auto", "numpy", "compiled", "sliced", "reference"}, default="auto"
         ``"numpy"``: the plain numpy kernel (no numba); ``"sliced"`` evaluates 64 states at once on
         bit vectors (compiled); ``"reference"`` one state at a time (compiled, readable); the tests
-        check that all agree.  ``"auto"`` uses numpy up to :data:`NUMPY_MAX_STATES` states in all,
-        else ``"compiled"``: the sliced kernel unless a node has more than :data:`SLICED_MAX_K` free
-        regulators.
+        check that all agree.  ``"auto"`` uses numpy where :func:`use_numpy` says so (small jobs in a
+        short process), else ``"compiled"``: the sliced kernel unless a node has more than
+        :data:`SLICED_MAX_K` free regulators.
 
     Returns
     -------
@@ -197,7 +217,7 @@ def step_states(cl: Clamping, bases: np.ndarray, states: np.ndarray, which: np.n
     which : ndarray of shape (M,), dtype=int64, optional
         Row of ``bases`` (the word) for each state; default all 0.
     kernel : {"auto", "numpy", "compiled"}, default="auto"
-        ``"auto"``: numpy up to :data:`NUMPY_MAX_STATES` states, else compiled (identical results).
+        ``"auto"``: as :func:`use_numpy` says (identical results).
 
     Returns
     -------

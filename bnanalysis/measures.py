@@ -41,7 +41,7 @@ from logs.errors import ParameterError
 from sim.coupling import Coupling
 from sim.network import BooleanNetwork
 from sim.rng import as_generator
-from bnanalysis.dynamics import Clamping, step_states, successor_maps, use_numpy
+from bnanalysis.dynamics import NUMPY_MAX_STATES, Clamping, step_states, successor_maps
 from bnanalysis.landscape import Landscape, WordLandscape
 from bnanalysis.roles import resolve_roles
 from bnanalysis.state_space import parse_word
@@ -222,7 +222,7 @@ def derrida_rows(
     succ = None
     sampled = sum(1 for d in ds if not (f <= 25 and (exact is True or (exact == "auto" and (1 << f) * math.comb(f, d) <= exact_budget))))
     # a step is a lookup in the successor map when the map is cheap and the samples many (same values either way)
-    by_map = f <= 25 and use_numpy(1 << f) and 2 * n_samples * sampled >= (1 << f) // 4
+    by_map = f <= 25 and (1 << f) <= NUMPY_MAX_STATES and 2 * n_samples * sampled >= (1 << f) // 4
     rows = []
     for d in ds:
         pairs = (1 << f) * math.comb(f, d) if f <= 62 else math.inf

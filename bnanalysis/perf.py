@@ -184,7 +184,8 @@ def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo
             echo(f"    bnrobot {name:<8} {row['seconds']:7.2f} s = {row['ratio']:5.2f} x {row['yardstick']} ({row['yardstick_seconds']:.2f} s)"
                  f"   target <= {row['target']:g} x: {'met' if row['ok'] else 'NOT met'}")
     for name, row in st["cold"].items():
-        echo(f"    cold numba cache: bnrobot {' '.join(row['argv'][:1])} {row['seconds']:7.1f} s")
+        echo(f"    cold numba cache: bnrobot {name:<14} {row['seconds']:7.1f} s ({row.get('compiled_functions', 0)} functions, "
+             f"{row.get('specialisations', 0)} specialisations compiled)")
     if out:
         from logs.atomic import atomic_write_text
 

@@ -25,6 +25,10 @@ from pathlib import Path
 __all__ = ["whole_process", "bench_startup", "BOOLNET_SCRIPT", "STARTUP_TARGETS"]
 
 STARTUP_TARGETS = {"help": 2.0, "record": 2.0, "analyze": 1.0}
+
+COLD_COMPILED_NODES = 23
+"""Nodes of the cold-cache analyze row that takes the compiled kernels (2^23 states, above
+:data:`bnanalysis.dynamics.NUMPY_MAX_STATES`); the 20-node row runs numpy and compiles nothing."""
 """Largest allowed ratio of each command's whole-process time to its yardstick."""
 
 BOOLNET_SCRIPT = """suppressMessages(library(BoolNet))
@@ -86,8 +90,9 @@ def bench_startup(*, repeat: int = 3, nodes: int = 20, cold: Sequence[Sequence[s
         Size of the network of the analyze row (2^nodes states).
     cold : sequence of argument lists, optional
         Commands (``bnrobot`` arguments, ``{tmp}`` replaced by a scratch folder) whose cold start is timed
-        on an empty numba cache, once each.  Default: a 30 x 1000 record (the compiled kernel) and the
-        analyze row's command.
+        on an empty numba cache, once each.  Default: a 30 x 1000 record (the compiled kernel), a short
+        design run (100 + 200 iterations), the analyze row's command (numpy, nothing to compile) and
+        the analyze of a 23-node network (the compiled kernels).
     boolnet : bool, default=True
         Time BoolNet's Rscript (skipped, with the reason, when it is absent).
 
@@ -95,7 +100,8 @@ def bench_startup(*, repeat: int = 3, nodes: int = 20, cold: Sequence[Sequence[s
     -------
     dict
         ``rows``: name -> {"seconds", "yardstick", "yardstick_seconds", "ratio", "target", "ok"} (or
-        {"skipped": reason}); ``cold``: command -> {"seconds"}.
+        {"skipped": reason}); ``cold``: command -> {"seconds", "argv", "compiled_functions",
+        "specialisations"} (numba's cache files: an index per function, a file per compiled signature).
     """
     from sim.network import random_network
     from sim.network_io import save_network
@@ -133,13 +139,20 @@ def bench_startup(*, repeat: int = 3, nodes: int = 20, cold: Sequence[Sequence[s
             rows["analyze"] = {"seconds": got["seconds"], "skipped": f"no BoolNet yardstick: {reason}"}
         cold_rows: dict[str, dict] = {}
         if cold is None:
+            big = tmp / f"n{COLD_COMPILED_NODES}.bnet"
+            save_network(random_network(COLD_COMPILED_NODES, 3, rng=7), big)
             cold = [["record", "--trials", "30", "--steps", "1000", "--force", "-q", "--out", "{tmp}/cold.mcap"],
-                    ["analyze", str(net), "--force", "-q", "--out", "{tmp}/cold-analysis"]]
+                    ["design", "--iterations", "100", "200", "--force", "-q", "--out", "{tmp}/cold-design"],
+                    ["analyze", str(net), "--force", "-q", "--out", "{tmp}/cold-analysis"],
+                    ["analyze", str(big), "--force", "-q", "--out", "{tmp}/cold-analysis-big"]]
         for args in cold:
             args = [a.replace("{tmp}", str(tmp)) for a in args]
             cache = tmp / f"numba-cache-{len(cold_rows)}"
             got = whole_process(_bnrobot(*args), repeat=1, env=_env(NUMBA_CACHE_DIR=str(cache)))
-            cold_rows[" ".join(a for a in args[:1])] = {"seconds": got["seconds"], "argv": args}
+            label = args[0] + (f" {Path(args[1]).stem}" if args[0] == "analyze" and len(args) > 1 else "")
+            cold_rows[label] = {"seconds": got["seconds"], "argv": args,
+                                "compiled_functions": sum(1 for _ in cache.rglob("*.nbi")) if cache.exists() else 0,
+                                "specialisations": sum(1 for _ in cache.rglob("*.nbc")) if cache.exists() else 0}
         return {"rows": rows, "cold": cold_rows}
     finally:
         if own is not None:

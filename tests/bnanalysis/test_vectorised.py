@@ -117,7 +117,9 @@ def test_hand_built_network_with_inputs_and_no_free_node():
     assert all(c[0].tolist() == [0] and c[2].tolist() == [1] for c in cycles)
 
 
-def test_auto_switches_at_the_size_limit(monkeypatch):
+def test_auto_switches_at_the_size_limit_and_the_budget(monkeypatch):
+    monkeypatch.delitem(sys.modules, "bnanalysis.compiled", raising=False)  # as in a fresh process
+    monkeypatch.setattr(dynamics, "_numpy_states", 0)
     net = random_network(9, 3, rng=3)
     cl, bases = free(net)
     calls = []
@@ -131,6 +133,12 @@ def test_auto_switches_at_the_size_limit(monkeypatch):
     b = synchronous_landscape(net)
     assert calls == [512]  # the compiled walk this time
     assert a.to_dict() == b.to_dict()
+    monkeypatch.setattr(dynamics, "NUMPY_MAX_STATES", 512)
+    monkeypatch.delitem(sys.modules, "bnanalysis.compiled", raising=False)
+    monkeypatch.setattr(dynamics, "NUMPY_BUDGET_STATES", 1024)
+    for _ in range(3):
+        synchronous_landscape(net)
+    assert calls == [512, 512]  # the budget (two jobs of 512 states) spent, then compiled
     with pytest.raises(ValueError, match="kernel must be one of"):
         exhaustive_basins(cl, bases, kernel="fast")
 
