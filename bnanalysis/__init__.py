@@ -3,9 +3,11 @@
 The modules, one concept each:
 
 * :mod:`bnanalysis.state_space` -- integer encoding of states and words, :class:`StateSpace`;
-* :mod:`bnanalysis.dynamics` -- the compiled synchronous update restricted to the free nodes;
+* :mod:`bnanalysis.dynamics` -- the synchronous update restricted to the free nodes, and which kernels run it;
 * :mod:`bnanalysis.basins` -- the basin kernels (functional-graph decomposition, sampled cycles,
   asynchronous terminal components) on plain arrays, below the result objects;
+* :mod:`bnanalysis.compiled` -- the numba kernels of both (imported only for large state spaces);
+* :mod:`bnanalysis.vectorised` -- their plain numpy twins for small ones (identical results);
 * :mod:`bnanalysis.landscape` -- the :class:`Landscape` result and its JSON/CSV files;
 * :mod:`bnanalysis.attractors` -- synchronous attractors, exact or estimated basins
   (:func:`synchronous_landscape`) and the one builder of word landscapes;
@@ -13,6 +15,8 @@ The modules, one concept each:
 * :mod:`bnanalysis.asynchronous` -- general-asynchronous attractors, strong and weak basins;
 * :mod:`bnanalysis.behaviour` -- names of wheel behaviours;
 * :mod:`bnanalysis.transitions` -- input-driven attractor transition graph, clap transitions;
+* :mod:`bnanalysis.graph_files` -- GraphML and node-link JSON from plain records (networkx's bytes);
+* :mod:`bnanalysis.tables` -- the CSV files (bit strings prefixed), from DataFrames or plain rows;
 * :mod:`bnanalysis.measures` -- sensitivity, Derrida curve, robustness, basin entropy;
 * :mod:`bnanalysis.reconstruction` -- a recorded run mapped onto the landscape;
 * :mod:`bnanalysis.bench` -- timings against the targets;
