@@ -49,14 +49,13 @@ def cmd_fsa(args) -> int:
     if subject.is_dir() and (subject / "campaign.json").is_file():
         from bnanalysis.fsa.campaign import campaign_machines
 
-        if args.out is not None and Path(args.out) != Path("fsa-out") and Path(args.out) != subject:
-            raise ParameterError(f"The '--out' option does not apply to a campaign: fsa.csv and fsa/ go into '{subject}'.")
-        check_out_dir(subject, ("fsa.csv",), args.force)
-        df = campaign_machines(subject, all_attractors=args.all_attractors)
+        dest = subject if args.out is None or Path(args.out) == Path("fsa-out") else Path(args.out)  # the default: beside the runs
+        check_out_dir(dest, ("fsa.csv",), args.force)
+        df = campaign_machines(subject, all_attractors=args.all_attractors, out=dest)
         ok = df[df["success"].fillna(False).astype(bool)]
         options.say(args, f"{len(df)} machines; states: median {df['n_states'].median():g}, range {df['n_states'].min()}-{df['n_states'].max()}; "
                     f"successful runs ({len(ok)}): {', '.join(str(int(x)) for x in ok['n_states']) or '-'} state(s)")
-        options.say(args, f"files: {subject / 'fsa.csv'} and {subject / 'fsa'}/run_XXX/")
+        options.say(args, f"files: {dest / 'fsa.csv'} and {dest / 'fsa'}/run_XXX/")
         return 0
     from bnanalysis.fsa.files import write_fsa_files
     from bnanalysis.fsa.network import mealy_machine

@@ -62,8 +62,10 @@ def campaign_machines(
     all_attractors: bool = False,
     write: bool = True,
     progress: Callable[[str], None] | None = None,
+    out: str | os.PathLike | None = None,
 ) -> pd.DataFrame:
-    """The machine of every finished run of ``campaign`` (module docstring); writes ``fsa.csv`` and ``fsa/`` there.
+    """The machine of every finished run of ``campaign`` (module docstring); writes ``fsa.csv`` and ``fsa/``
+    into ``out`` (default: the campaign directory).
 
     Raises
     ------
@@ -75,14 +77,15 @@ def campaign_machines(
     from bnanalysis.fsa.files import write_fsa_files
     from bnanalysis.fsa.network import mealy_machine
 
-    out = Path(campaign)
-    if not (out / "campaign.json").is_file() or not (out / "runs").is_dir():
-        raise ParameterError(f"The campaign directory '{out}' must hold campaign.json and runs/ (as 'bnrobot campaign' writes).")
-    config = DesignConfig.from_dict(json.loads((out / "campaign.json").read_text())["config"])
-    dirs = sorted(d for d in (out / "runs").iterdir() if (d / "network.json").is_file() and (d / "result.json").is_file())
+    src = Path(campaign)
+    if not (src / "campaign.json").is_file() or not (src / "runs").is_dir():
+        raise ParameterError(f"The campaign directory '{src}' must hold campaign.json and runs/ (as 'bnrobot campaign' writes).")
+    config = DesignConfig.from_dict(json.loads((src / "campaign.json").read_text())["config"])
+    dirs = sorted(d for d in (src / "runs").iterdir() if (d / "network.json").is_file() and (d / "result.json").is_file())
     if not dirs:
-        raise ParameterError(f"The campaign directory '{out}' holds no finished run (runs/run_XXX/network.json and result.json).")
-    runs_csv = out / "runs.csv"
+        raise ParameterError(f"The campaign directory '{src}' holds no finished run (runs/run_XXX/network.json and result.json).")
+    out = Path(out) if out is not None else src
+    runs_csv = src / "runs.csv"
     table = pd.read_csv(runs_csv) if runs_csv.is_file() else pd.DataFrame(columns=["run"])
     info = {int(r["run"]): r for r in table.to_dict("records")}
     rows = []
@@ -105,5 +108,6 @@ def campaign_machines(
             progress(d.name)
     df = pd.DataFrame(rows, columns=FSA_COLUMNS)
     if write:
+        out.mkdir(parents=True, exist_ok=True)
         write_table_csv(df, out / "fsa.csv")
     return df

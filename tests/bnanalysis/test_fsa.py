@@ -267,6 +267,13 @@ def test_fsa_of_a_campaign(tmp_path, capsys):
         assert r.n_states == m.n_states and (tmp_path / "fsa" / f"run_{r.run:03d}" / "fsa.json").is_file()
     runs = pd.read_csv(tmp_path / "runs.csv")
     assert list(df["behaviour"]) == list(runs["behaviour"]) and np.allclose(df["test_median"], runs["test_median"])
+    # --out elsewhere: the same table there, the campaign directory untouched; an existing table needs --force
+    other = tmp_path.parent / (tmp_path.name + "-fsa")
+    assert main(["fsa", str(tmp_path), "--out", str(other), "-q"]) == 0
+    pd.testing.assert_frame_equal(pd.read_csv(other / "fsa.csv"), df)
+    assert (other / "fsa" / "run_001" / "fsa.json").is_file()
+    assert main(["fsa", str(tmp_path), "--out", str(other)]) == 2
+    assert "use --force" in capsys.readouterr().err
 
 
 def test_the_hand_made_controllers_machines():
