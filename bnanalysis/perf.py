@@ -154,6 +154,9 @@ def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo
     echo(f"  design run ({d['iterations']} it.) {d['design_seconds']:6.1f} s, shortcuts saved {100 * d['saved_fraction']:.0f}% of trial-steps"
          + ("   (target <= 20 s)" if full else ""))
     echo(f"  campaign of 30 runs on 2 cores (projected) {d['campaign_projection_seconds_2_cores'] / 60:.1f} min" + ("   (target <= 5 min)" if full else ""))
+    from bnanalysis.yardstick import bench_yardstick
+
+    results["yardstick"] = bench_yardstick(size, echo)  # ratios to the plain compiled loop (issue 14)
     from bnanalysis.studies.neighbourhood import bench_neighbourhood
 
     nb = bench_neighbourhood(repeat=S["repeat"], **S["nb"])

@@ -1,0 +1,116 @@
+"""``bnrobot bench``'s rows measured against the plain compiled loop (:mod:`sim.plain_loop`).
+
+Absolute rates on a shared machine vary by 2x from one moment to the next; a ratio to a yardstick
+measured in the same run does not.  Three rows (issue 14):
+
+* **kernel / plain loop**: robot-steps per second of :func:`sim.kernel.evaluate` over those of the
+  plain loop, on the same network and the same 30 trials;
+* **design run / plain full evaluation**: a design run of the given length, against evaluating every
+  candidate (and each phase's starting network) in full with the plain loop -- that cost is the plain
+  loop's measured time per evaluation of each phase's training batch times the number of evaluations,
+  not 25,000 evaluations actually run;
+* **campaign efficiency**: a small campaign's wall time over (sum of its runs' own times / workers).
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+
+import numpy as np
+
+__all__ = ["bench_plain", "bench_design_vs_plain", "bench_campaign_efficiency", "bench_yardstick"]
+
+
+def _best(fn, repeat: int) -> float:
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def bench_plain(*, trials: int = 30, steps: int = 1000, repeat: int = 5, seeds=(11, 12, 13)) -> dict:
+    """Kernel and plain-loop robot-steps/s, interleaved on the same networks and trials (best of ``repeat``)."""
+    from design.config import paper_clap_range
+    from sim import Coupling, TaskConfig, WorldConfig, batch_of, evaluate, kernel_network, make_trials, random_network
+    from sim.plain_loop import plain_errors
+
+    c, w, task = Coupling(), WorldConfig(), TaskConfig(steps=steps, clap_range=paper_clap_range(steps))
+    t_plain = t_ker = 0.0
+    for seed in seeds:
+        net = random_network(20, 3, rng=seed).with_roles(inputs=c.input_nodes, outputs=c.output_nodes)
+        batch = batch_of(make_trials(trials, task, 20, 5), steps, w)
+        kn = kernel_network(net, c)
+        evaluate(kn, batch, c, w)
+        plain_errors(net, batch, c, w)
+        t_plain += _best(lambda: plain_errors(net, batch, c, w), repeat)
+        t_ker += _best(lambda: evaluate(kn, batch, c, w), repeat)
+    total = len(seeds) * trials * steps
+    return {"plain_steps_per_s": total / t_plain, "kernel_steps_per_s": total / t_ker, "kernel_over_plain": t_plain / t_ker}
+
+
+def bench_design_vs_plain(iterations: tuple[int, int] = (5000, 20000), *, seed: int = 1, repeat: int = 3) -> dict:
+    """A design run of the paper's schedule with ``iterations``, against every candidate evaluated in full by the plain loop."""
+    from design.config import DesignConfig, paper_schedule
+    from design.descent import initial_network, run_descent
+    from design.objective import make_sets
+    from sim.plain_loop import plain_errors
+
+    cfg = DesignConfig(schedule=paper_schedule(iterations))
+    run_descent(DesignConfig(schedule=paper_schedule((20, 20))), seed)  # compile / load the kernels
+    t = time.perf_counter()
+    res = run_descent(cfg, seed)
+    secs = time.perf_counter() - t
+    net = initial_network(cfg, seed)
+    plain = 0.0
+    per_eval = []
+    for phase in cfg.schedule:
+        sets = make_sets(phase.task, net.n, cfg.set_seed, cfg.n_train, 0)
+        batch = cfg.task_def(phase.task).batch(sets.train, net.n)
+        plain_errors(net, batch, cfg.coupling, cfg.world)
+        one = _best(lambda: plain_errors(net, batch, cfg.coupling, cfg.world), repeat)
+        per_eval.append(one)
+        plain += one * (phase.iterations + 1)  # every candidate, and the current network at the phase's start
+    return {
+        "iterations": sum(iterations), "design_seconds": secs, "plain_full_seconds": plain,
+        "plain_seconds_per_evaluation": per_eval, "design_over_plain_full": plain / secs,
+        "saved_fraction": res.saved_fraction, "final_error": float(res.error),
+    }
+
+
+def bench_campaign_efficiency(*, runs: int = 6, iterations: tuple[int, int] = (500, 2000), workers: int = 2) -> dict:
+    """Wall time of a small campaign (``runs`` runs of ``iterations``) over the sum of its runs' times / ``workers``."""
+    from design.campaign import run_campaign
+    from design.config import DesignConfig, paper_schedule
+
+    cfg = DesignConfig(schedule=paper_schedule(iterations))
+    with tempfile.TemporaryDirectory() as tmp:
+        t = time.perf_counter()
+        res = run_campaign(cfg, tmp, runs=runs, seed=3, workers=workers, record=False)
+        wall = time.perf_counter() - t
+    run_secs = float(res.runs["seconds"].sum())
+    return {"runs": runs, "iterations": sum(iterations), "workers": workers, "wall_seconds": wall,
+            "sum_run_seconds": run_secs, "wall_over_ideal": wall / (run_secs / workers)}
+
+
+def bench_yardstick(size: str = "full", echo=print) -> dict:
+    """The three rows at ``size`` (``full``: the targets' sizes; ``quick``; ``tiny``: the tests'), printed with ``echo``."""
+    S = {
+        "full": dict(trials=30, steps=1000, repeat=5, design=(5000, 20000), campaign=dict(runs=6, iterations=(500, 2000))),
+        "quick": dict(trials=30, steps=200, repeat=2, design=(500, 2000), campaign=dict(runs=4, iterations=(100, 200))),
+        "tiny": dict(trials=4, steps=40, repeat=1, design=(10, 20), campaign=None),
+    }[size]
+    out = {}
+    p = out["plain"] = bench_plain(trials=S["trials"], steps=S["steps"], repeat=S["repeat"])
+    echo(f"  plain compiled loop {p['plain_steps_per_s'] / 1e6:9.2f} M robot-steps/s; kernel {p['kernel_steps_per_s'] / 1e6:.2f} M"
+         f" = {p['kernel_over_plain']:.1f} x the plain loop")
+    d = out["design_vs_plain"] = bench_design_vs_plain(S["design"], repeat=S["repeat"])
+    echo(f"  design run ({d['iterations']} it.) {d['design_seconds']:.1f} s vs every candidate in full with the plain loop "
+         f"{d['plain_full_seconds']:.0f} s = {d['design_over_plain_full']:.1f} x faster")
+    if S["campaign"]:
+        cm = out["campaign"] = bench_campaign_efficiency(**S["campaign"])
+        echo(f"  campaign of {cm['runs']} runs ({cm['iterations']} it.) on {cm['workers']} workers: wall {cm['wall_seconds']:.1f} s"
+             f" = {cm['wall_over_ideal']:.2f} x (sum of run times {cm['sum_run_seconds']:.1f} s / workers)")
+    return out
