@@ -10,6 +10,11 @@ measured in the same run does not.  Three rows (issue 14):
   loop's measured time per evaluation of each phase's training batch times the number of evaluations,
   not 25,000 evaluations actually run;
 * **campaign efficiency**: a small campaign's wall time over (sum of its runs' own times / workers).
+
+The first two rows time one thread's CPU time (``time.thread_time``), not the wall clock: on a shared
+machine a process waits for a core for a varying share of the wall time, and only its CPU time says
+what the code costs (both sides of each ratio are measured the same way).  The campaign row is wall
+time by definition.
 """
 
 from __future__ import annotations
@@ -23,11 +28,12 @@ __all__ = ["bench_plain", "bench_design_vs_plain", "bench_campaign_efficiency", 
 
 
 def _best(fn, repeat: int) -> float:
+    """The least CPU time of this thread over ``repeat`` calls of ``fn``."""
     best = np.inf
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = time.thread_time()
         fn()
-        best = min(best, time.perf_counter() - t)
+        best = min(best, time.thread_time() - t)
     return best
 
 
@@ -45,8 +51,12 @@ def bench_plain(*, trials: int = 30, steps: int = 1000, repeat: int = 5, seeds=(
         kn = kernel_network(net, c)
         evaluate(kn, batch, c, w)
         plain_errors(net, batch, c, w)
-        t_plain += _best(lambda: plain_errors(net, batch, c, w), repeat)
-        t_ker += _best(lambda: evaluate(kn, batch, c, w), repeat)
+        bp = bk = np.inf
+        for _ in range(repeat):  # alternated, so that both see the same moments of a shared machine
+            bp = min(bp, _best(lambda: plain_errors(net, batch, c, w), 1))
+            bk = min(bk, _best(lambda: evaluate(kn, batch, c, w), 3))
+        t_plain += bp
+        t_ker += bk
     total = len(seeds) * trials * steps
     return {"plain_steps_per_s": total / t_plain, "kernel_steps_per_s": total / t_ker, "kernel_over_plain": t_plain / t_ker}
 
@@ -60,19 +70,23 @@ def bench_design_vs_plain(iterations: tuple[int, int] = (5000, 20000), *, seed: 
 
     cfg = DesignConfig(schedule=paper_schedule(iterations))
     run_descent(DesignConfig(schedule=paper_schedule((20, 20))), seed)  # compile / load the kernels
-    t = time.perf_counter()
-    res = run_descent(cfg, seed)
-    secs = time.perf_counter() - t
     net = initial_network(cfg, seed)
-    plain = 0.0
-    per_eval = []
+    batches = []
     for phase in cfg.schedule:
         sets = make_sets(phase.task, net.n, cfg.set_seed, cfg.n_train, 0)
-        batch = cfg.task_def(phase.task).batch(sets.train, net.n)
-        plain_errors(net, batch, cfg.coupling, cfg.world)
-        one = _best(lambda: plain_errors(net, batch, cfg.coupling, cfg.world), repeat)
-        per_eval.append(one)
-        plain += one * (phase.iterations + 1)  # every candidate, and the current network at the phase's start
+        batches.append(cfg.task_def(phase.task).batch(sets.train, net.n))
+        plain_errors(net, batches[-1], cfg.coupling, cfg.world)
+
+    def plain_costs():
+        return [_best(lambda: plain_errors(net, b, cfg.coupling, cfg.world), repeat) for b in batches]
+
+    before = plain_costs()
+    t = time.thread_time()
+    res = run_descent(cfg, seed)
+    secs = time.thread_time() - t
+    # the plain loop's time per evaluation of each phase's batch: the best of runs before and after the design run
+    per_eval = [min(a, b) for a, b in zip(before, plain_costs())]
+    plain = sum(one * (phase.iterations + 1) for one, phase in zip(per_eval, cfg.schedule))  # + each phase's start
     return {
         "iterations": sum(iterations), "design_seconds": secs, "plain_full_seconds": plain,
         "plain_seconds_per_evaluation": per_eval, "design_over_plain_full": plain / secs,

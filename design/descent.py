@@ -133,6 +133,7 @@ def run_descent(
     network: BooleanNetwork | None = None,
     sets: Sequence[TrialSets] | None = None,
     callbacks: Sequence[Callback] = (),
+    speculate: bool = False,
 ) -> DescentResult:
     """Run one stochastic descent.
 
@@ -146,6 +147,11 @@ def run_descent(
     sets : sequence of TrialSets, optional
         One per phase; default ``make_sets(phase.task, ..., config.set_seed)``.
     callbacks : sequence of Callback
+    speculate : bool, default=False
+        Evaluate several flips in one pass where the search allows it (descent and annealing with flips, on
+        at most 32 trials; :func:`sim.incremental.resimulate_many`): the history is identical to the
+        one-by-one search (tests check it); only the time differs -- and on the paper's task it is slower
+        (the candidates' active steps rarely overlap, see docs/performance.md), hence off by default.
 
     Returns
     -------
@@ -176,6 +182,44 @@ def run_descent(
         best_tables, best_regs, best_error, stale = ev.kn.tables.copy(), ev.kn.regs.copy(), ev.error, 0
         for cb in callbacks:
             cb.on_phase(pi, ev.error)
+        width = ev.speculation_width if speculate and method in ("descent", "annealing") and config.move == "flip" else 0
+
+        def record(kind, node, row, reg, status, cand, accepted):
+            nonlocal best_error, stale, it
+            if ev.error < best_error:
+                best_tables[...], best_regs[...], best_error, stale = ev.kn.tables, ev.kn.regs, ev.error, 0
+            else:
+                stale += 1
+            rec = history[it]
+            rec["iteration"], rec["phase"], rec["kind"], rec["node"], rec["row"], rec["regulator"] = it, pi, kind, node, row, reg
+            rec["status"], rec["accepted"], rec["candidate_error"], rec["current_error"] = status, accepted, cand, ev.error
+            for cb in callbacks:
+                cb.on_iteration(rec)
+            it += 1
+
+        if width >= 2:
+            # speculation: the phase's moves do not depend on the search, so draw them all (in the sequential
+            # order), then evaluate `width` of them in one pass against the current network; the first
+            # accepted one wins and the ones after it are evaluated again against the new current network.
+            props = []
+            for _ in range(phase.iterations):
+                u = moves.random() if method == "annealing" else 0.0
+                node = int(free[moves.integers(free.size)])
+                props.append((u, node, int(moves.integers(sizes[node]))))
+            k = 0
+            while k < len(props):
+                window = props[k : k + width]
+                thresholds = [ev.error if method != "annealing" else
+                              ev.error - config.temperature * (1.0 - (it + i) / total) * np.log(1.0 - u)
+                              for i, (u, _, _) in enumerate(window)]
+                results = ev.propose_flips([(node, row) for _, node, row in window], thresholds)
+                for i, (status, cand) in enumerate(results):
+                    accepted = status != REJECTED_EARLY and cand <= thresholds[i]
+                    if accepted:
+                        ev.accept()
+                    record(0, window[i][1], window[i][2], -1, status, cand, accepted)
+                k += len(results)
+            continue
         for _ in range(phase.iterations):
             if method in ("restarts", "ils") and stale >= config.patience:
                 _restart(ev, moves, method, config.kick, best_tables, best_regs)
@@ -201,16 +245,7 @@ def run_descent(
                 ev.accept()
             else:
                 ev.reject()
-            if ev.error < best_error:
-                best_tables[...], best_regs[...], best_error, stale = ev.kn.tables, ev.kn.regs, ev.error, 0
-            else:
-                stale += 1
-            rec = history[it]
-            rec["iteration"], rec["phase"], rec["kind"], rec["node"], rec["row"], rec["regulator"] = it, pi, kind, node, row, reg
-            rec["status"], rec["accepted"], rec["candidate_error"], rec["current_error"] = status, accepted, cand, ev.error
-            for cb in callbacks:
-                cb.on_iteration(rec)
-            it += 1
+            record(kind, node, row, reg, status, cand, accepted)
     if method != "descent" and best_error < ev.error:
         ev.kn.tables[...], ev.kn.regs[...] = best_tables, best_regs
         ev.set_batch(ev.batch)

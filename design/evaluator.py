@@ -53,6 +53,7 @@ class _Pending:
     sums: np.ndarray | None = None
     reads: np.ndarray | None = None
     resim: inc.Resimulation | None = None
+    index: int = -1  # the candidate's place in a pass of several (propose_flips), else -1
 
 
 class FlipEvaluator:
@@ -84,6 +85,7 @@ class FlipEvaluator:
         self._ref: inc.Reference | None = None
         self._masks: np.ndarray | None = None
         self._scratch: tuple | None = None
+        self._scratch_many: tuple | None = None
         self._pending: _Pending | None = None
         self.task = task
         self._incremental = task is None or task.INCREMENTAL
@@ -114,6 +116,7 @@ class FlipEvaluator:
         self._ref = inc.record_reference(self.kn, self.batch, self.coupling, self.world)
         self._masks = inc.table_masks(self.kn)
         self._scratch = inc.new_scratch(self._ref)
+        self._scratch_many = None
 
     def _count(self, simulated: int) -> None:
         self.steps_simulated += simulated
@@ -155,6 +158,44 @@ class FlipEvaluator:
             p.error, p.trials, p.sums, p.reads = self.error, self.trial_errors, self.sums, self.reads
             return UNREAD, self.error
         return self._partial(p, threshold, None if affected.size == self.batch.n else affected)
+
+    @property
+    def speculation_width(self) -> int:
+        """How many flips :meth:`propose_flips` evaluates in one pass (0: it cannot, no incremental reference)."""
+        return inc.max_candidates(self.batch.n) if self._ref is not None else 0
+
+    def propose_flips(self, cands, thresholds) -> list[tuple[int, float]]:
+        """Evaluate the flips ``cands`` (``(node, row)`` pairs, at most :attr:`speculation_width`) in one pass,
+        each against the current network with its own ``threshold``, as :meth:`propose_flip` would one after
+        the other while each is rejected.
+
+        Returns the ``(status, error)`` of the candidates up to and including the first accepted one (not
+        rejected early and ``error <= threshold``); the candidates after it are not decided (their network is
+        not the current one).  When the last one returned is accepted, call :meth:`accept` next; the tables
+        are never changed for a rejected candidate, so there is nothing to undo.
+        """
+        if self._scratch_many is None:
+            self._scratch_many = inc.new_scratch_many(self._ref)
+        res = inc.resimulate_many(self.kn, self.batch, self._ref, np.array(cands, dtype=np.int64), self._masks,
+                                  self._scratch_many, np.array(thresholds, dtype=np.float64))
+        out = []
+        for c, ((node, row), r, threshold) in enumerate(zip(cands, res, thresholds)):
+            self._count(r.steps_simulated)
+            p = _Pending("flip", int(node), int(row), resim=r, index=c)
+            if r.rejected:
+                out.append((REJECTED_EARLY, float("nan")))
+                continue
+            if r.affected == 0:
+                p.error, p.trials = self.error, self.trial_errors
+                out.append((UNREAD, self.error))
+            else:
+                p.trials = errors_from_sums(r.sums, self.batch.coef)
+                p.error = float(np.mean(p.trials))
+                out.append((EVALUATED, p.error))
+            if p.error <= threshold:
+                self._pending = p
+                break
+        return out
 
     def propose_rewire(self, node: int, slot: int, regulator: int, threshold: float) -> tuple[int, float]:
         """Apply the rewiring of regulator ``slot`` of ``node`` to ``regulator`` and evaluate it in full."""
@@ -198,7 +239,11 @@ class FlipEvaluator:
         p = self._pending
         self.error, self.trial_errors = p.error, p.trials
         if self._ref is not None:
-            if p.kind == "flip":
+            if p.index >= 0:  # from a pass of several: the flip is applied now
+                self.kn.tables[p.node, p.row] ^= 1
+                self._masks[p.node, p.row] ^= _FULL
+                inc.commit_many(p.resim, p.index, self._ref, self._scratch_many, self.batch)
+            elif p.kind == "flip":
                 inc.commit(p.resim, self._ref, self._scratch, self.batch)
             else:
                 self._reference()

@@ -7,24 +7,31 @@ free-node state and a bit-identical pose at the start of a step), it again behav
 one until the next step at which the stored trajectory reads the entry.
 
 :class:`Reference` stores the current network's trajectories on a batch of at most 64 trials, bit-
-sliced like :mod:`sim.kernel` (trial ``j`` is bit ``j`` of every word).  :func:`resimulate` runs the
+sliced like :mod:`sim.kernel` (trial ``j`` is bit ``j`` of every word, the poses as structure of arrays).  :func:`resimulate` runs the
 trials in lock-step, each *lane* (trial) active only between a read of the changed entry and its merge
 back, and adds the stored scores for every other step.  The lower bound of the mean error used for
 early rejection is the same as in :func:`sim.kernel.evaluate`: the weighted count of zero scores so
 far (stored for inactive steps, simulated for active ones).  The phase score sums it returns are
 exactly those of a full simulation (tests check it against :func:`sim.kernel.evaluate`).
+
+Every step computes the physics of all lanes with the SIMD lane loops of :mod:`sim.primitives` (the
+lanes not active are computed and ignored: cheaper than picking them out), and keeps per lane only
+what is not a word operation: the merge, the pose of a lane that joins, a changed score.
 """
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from logs.errors import ParameterError
+from sim import primitives as pr
 from sim.coupling import Coupling
-from sim.kernel import _FULL, BOUND_MARGIN, KernelNetwork, _call, _dist2, _drive, _heading, _sector, _sense, _turn, _update, interruptible, pivot_table
+from sim.kernel import BOUND_MARGIN, KernelNetwork, _call, interruptible
+from sim.primitives import FULL as _FULL
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
 
@@ -32,22 +39,28 @@ __all__ = ["Reference", "record_reference", "resimulate", "commit", "Resimulatio
 
 MAX_TRIALS = 64
 """At most one 64-bit word of trials."""
+SPARSE = 6
+"""With at most this many active lanes a step runs lane by lane; with more, every lane in SIMD loops (both exact)."""
 
 
 @dataclass
 class Reference:
-    """The current network's trajectories on a batch.
+    """The current network's trajectories on a batch (``L`` = the lanes, ``n`` rounded up to a multiple of 16).
 
     Attributes
     ----------
     words : ndarray of shape (T + 1, N), dtype=uint64
         Bit-sliced BN state after each step (row 0: the initial state).
-    pose : ndarray of shape (n, T + 2, 5), float64
-        Row t: the pose (x, y, theta, cos theta, sin theta) at the sensor reading of step t (after its
-        perturbation); row T + 1: the final pose.
-    score : ndarray of shape (n, T + 1), uint8  (row t: score of step t)
+    pose : ndarray of shape (T + 2, 5, L), float64
+        ``pose[t, :, j]``: trial j's pose (x, y, theta, cos theta, sin theta) at the sensor reading of
+        step t (after its perturbation); row T + 1: the final pose.  Lanes ``>= n`` are zero.
+    score : ndarray of shape (T + 1,), uint64  (bit j of row t: trial j's score of step t)
     sums : ndarray of shape (n, P), int64  (phase score sums)
     zcum : ndarray of shape (n, T + 1), float64  (per trial: sum of c_p over its zero scores in steps 1..t)
+    phase : ndarray of shape (T + 1, n), int64  (trial j's phase at step t; network-independent, as the rest below)
+    odd : ndarray of shape (T + 1,), uint64  (the trials in an odd phase at step t)
+    sound : ndarray of shape (T + 1,), uint64  (the trials that hear a clap at step t)
+    perturbed : ndarray of shape (T + 1,), uint64  (the trials turned at step t)
     """
 
     words: np.ndarray
@@ -55,6 +68,16 @@ class Reference:
     score: np.ndarray
     sums: np.ndarray
     zcum: np.ndarray
+    phase: np.ndarray
+    odd: np.ndarray
+    sound: np.ndarray
+    perturbed: np.ndarray
+    records: tuple = ()
+    """(is_input, Wiring, Trials, Physics) of the batch, built once for every :func:`resimulate` call."""
+
+
+_RefArrays = namedtuple("_RefArrays", ["words", "pose", "score", "sums", "zcum", "phase", "odd", "sound", "perturbed"])
+_Scratch = namedtuple("_Scratch", ["words", "pose", "score", "active"])
 
 
 @dataclass
@@ -84,18 +107,33 @@ def _lowest_lane(a):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _zero_cum(score, claps, nclaps, coef, out):  # pragma: no cover - compiled
-    n, T1 = score.shape
+def _zero_cum(score, phase, coef, out):  # pragma: no cover - compiled
+    n = out.shape[0]
+    T1 = score.shape[0]
+    one = np.uint64(1)
     for j in range(n):
-        ph = 0
         acc = 0.0
         out[j, 0] = 0.0
         for t in range(1, T1):
-            while ph < nclaps[j] and claps[j, ph] < t:
-                ph += 1
-            if score[j, t] == 0:
-                acc += coef[j, ph]
+            if not (score[t] >> np.uint64(j)) & one:
+                acc += coef[j, phase[t, j]]
             out[j, t] = acc
+
+
+def _schedule(batch: TrialBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The network-independent per-step facts of the batch: (phase, odd, sound, perturbed)."""
+    n, T = batch.n, batch.steps
+    t = np.arange(T + 1)
+    phase = np.zeros((T + 1, n), dtype=np.int64)
+    sound = np.zeros((T + 1, n), dtype=bool)
+    for j in range(n):
+        claps = batch.claps[j, : batch.n_claps[j]]
+        phase[:, j] = np.searchsorted(np.sort(claps), t, side="left")
+        sound[claps, j] = True
+    lanes = np.uint64(1) << np.arange(n, dtype=np.uint64)
+    word = lambda flags: np.bitwise_or.reduce(np.where(flags, lanes, np.uint64(0)), axis=1)  # noqa: E731
+    perturbed = batch.perturb_step[None, :] == t[:, None]
+    return phase, word(phase % 2 == 1), word(sound), word(perturbed)
 
 
 def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig) -> Reference:
@@ -109,14 +147,18 @@ def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, w
     words = np.zeros((T + 1, N), dtype=np.uint64)
     words[0] = np.bitwise_or.reduce(batch.state0.astype(np.uint64).T * lanes, axis=1)
     words[1:] = np.bitwise_or.reduce(r_states.astype(np.uint64).transpose(1, 2, 0) * lanes, axis=2)
-    pose = np.zeros((n, T + 2, 5))
-    pose[:, 1 : T + 1] = r_pose
-    pose[:, T + 1] = r_final
-    score = np.zeros((n, T + 1), dtype=np.uint8)
-    score[:, 1:] = r_score
+    pose = np.zeros((T + 2, 5, (n + 15) & ~15))
+    pose[1 : T + 1, :, :n] = r_pose.transpose(1, 2, 0)
+    pose[T + 1, :, :n] = r_final.T
+    score = np.zeros(T + 1, dtype=np.uint64)
+    score[1:] = np.bitwise_or.reduce(r_score.astype(np.uint64).T * lanes, axis=1)
+    phase, odd, sound, perturbed = _schedule(batch)
     zcum = np.zeros((n, T + 1))
-    _zero_cum(score, batch.claps, batch.n_claps, batch.coef, zcum)
-    return Reference(words, pose, score, sums, zcum)
+    _zero_cum(score, phase, batch.coef, zcum)
+    is_input = np.zeros(kn.n, dtype=np.bool_)
+    is_input[list(coupling.input_nodes)] = True
+    records = (is_input, pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world))
+    return Reference(words, pose, score, sums, zcum, phase, odd, sound, perturbed, records)
 
 
 def new_scratch(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -125,13 +167,10 @@ def new_scratch(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
 
 
 @numba.njit(cache=True, nogil=True)
-def _resim(
-    node, row, regs, kdeg, masks, free, is_input, sound_node, light_nodes, code, left_node, right_node,
-    claps, nclaps, pstep, pangle, coef, soff, wfac, noisy, T, speed, dt, L, lo, hi, lx, ly, pivots,
-    ref_words, ref_pose, ref_score, ref_sums, zcum,
-    s_words, s_pose, s_score, s_active, use_bound, bound_total,
-):  # pragma: no cover - compiled
-    n = ref_pose.shape[0]
+def _resim(node, row, net, is_input, W, tr, P, R, S, use_bound, bound_total):  # pragma: no cover - compiled
+    regs, kdeg, masks, free = net
+    n = R.sums.shape[0]
+    T = R.words.shape[0] - 1
     N = kdeg.size
     one = np.uint64(1)
     valid = _FULL if n == 64 else (one << np.uint64(n)) - one
@@ -146,7 +185,7 @@ def _resim(
         m = valid
         for jj in range(k):
             r = regs[node, jj]
-            w = ref_words[t, r] if is_input[r] else ref_words[t - 1, r]
+            w = R.words[t, r] if is_input[r] else R.words[t - 1, r]
             if (row >> (k - 1 - jj)) & 1:
                 m &= w
             else:
@@ -162,24 +201,31 @@ def _resim(
             if first_read == 0:
                 first_read = t
             last_read = t
-    sums = ref_sums.copy()
+    sums = R.sums.copy()
     if affected == 0:
         return sums, affected, False, 0, 0, 0
-    # 2. lock-step re-simulation of the active lanes
+    # 2. lock-step re-simulation of the active lanes (the physics of all lanes in SIMD loops)
     words = np.zeros(N, dtype=np.uint64)
     new = np.zeros(N, dtype=np.uint64)
     buf = np.zeros(masks.shape[1], dtype=np.uint64)
-    xs = np.zeros(n)
-    ys = np.zeros(n)
-    ths = np.zeros(n)
-    cs = np.zeros(n)
-    sn = np.zeros(n)
-    ph = np.zeros(n, dtype=np.int64)
+    xs = np.zeros(64)
+    ys = np.zeros(64)
+    ths = np.zeros(64)
+    cs = np.zeros(64)
+    sn = np.zeros(64)
+    secs = np.ones(64, dtype=np.int64)
+    lw = np.zeros(64, dtype=np.uint8)
+    rw = np.zeros(64, dtype=np.uint8)
+    par = np.zeros(64, dtype=np.uint8)
+    sc = np.zeros(64, dtype=np.bool_)
+    lwords = np.zeros(4, dtype=np.uint64)
+    cv = pr.code_values(W.code)
+    L = pr.lanes(n)
     active = np.uint64(0)
     # lower bound of the sum of the candidate's errors: its zeros up to each lane's frontier
     lb = 0.0
     for j in range(n):
-        lb += zcum[j, frontier[j]]
+        lb += R.zcum[j, frontier[j]]
     if use_bound and lb > bound_total:
         return sums, affected, True, 0, first_read, 0
     simulated = 0
@@ -190,151 +236,172 @@ def _resim(
             if t > last_read:
                 break
             continue
-        # merge check for lanes that were active in step t - 1
+        # perturbations, then the merge check for lanes that were active in step t - 1
         if active != 0:
+            pt = R.perturbed[t] & active
+            while pt:
+                j, bit = _lowest_lane(pt)
+                pt ^= bit
+                ths[j] = pr.turn(ths[j], tr.perturb_angle[j])
+                cs[j], sn[j] = pr.heading(ths[j])
             diff = np.uint64(0)
             for fi in range(free.size):
                 i = free[fi]
-                diff |= words[i] ^ ref_words[t - 1, i]
-            a = active
-            while a:
-                j, bit = _lowest_lane(a)
-                a ^= bit
-                if pstep[j] == t:
-                    ths[j] = _turn(ths[j], pangle[j])
-                    cs[j], sn[j] = _heading(ths[j])
-                if (
-                    (diff & bit) == 0 and xs[j] == ref_pose[j, t, 0] and ys[j] == ref_pose[j, t, 1] and ths[j] == ref_pose[j, t, 2]
-                    and cs[j] == ref_pose[j, t, 3] and sn[j] == ref_pose[j, t, 4]
-                ):
-                    active &= ~bit
-                    # merged: identical to the stored trajectory until its next read of the entry
-                    nxt = T + 1
-                    for tt in range(t, T + 1):
-                        if (reads[tt] >> np.uint64(j)) & one:
-                            nxt = tt
-                            break
-                    lb += zcum[j, nxt - 1] - zcum[j, t - 1]
-                    frontier[j] = nxt - 1
+                diff |= words[i] ^ R.words[t - 1, i]
+            same = np.uint64(0)
+            if pr.popcount(active) <= SPARSE:
+                a = active & ~diff
+                while a:
+                    j, bit = _lowest_lane(a)
+                    a ^= bit
+                    if (xs[j] == R.pose[t, 0, j] and ys[j] == R.pose[t, 1, j] and ths[j] == R.pose[t, 2, j]
+                            and cs[j] == R.pose[t, 3, j] and sn[j] == R.pose[t, 4, j]):
+                        same |= bit
+            else:
+                for j in range(L):
+                    eq = ((xs[j] == R.pose[t, 0, j]) & (ys[j] == R.pose[t, 1, j]) & (ths[j] == R.pose[t, 2, j])
+                          & (cs[j] == R.pose[t, 3, j]) & (sn[j] == R.pose[t, 4, j]))
+                    same |= np.uint64(eq) << np.uint64(j)
+            merged = active & ~diff & same
+            while merged:
+                j, bit = _lowest_lane(merged)
+                merged ^= bit
+                active &= ~bit
+                # merged: identical to the stored trajectory until its next read of the entry
+                nxt = T + 1
+                for tt in range(t, T + 1):
+                    if (reads[tt] >> np.uint64(j)) & one:
+                        nxt = tt
+                        break
+                lb += R.zcum[j, nxt - 1] - R.zcum[j, t - 1]
             join = reads[t] & ~active
         if join != 0:
             for i in range(N):
-                words[i] = (words[i] & ~join) | (ref_words[t - 1, i] & join)
+                words[i] = (words[i] & ~join) | (R.words[t - 1, i] & join)
             a = join
             while a:
                 j, bit = _lowest_lane(a)
                 a ^= bit
-                if True:
-                    xs[j] = ref_pose[j, t, 0]
-                    ys[j] = ref_pose[j, t, 1]
-                    ths[j] = ref_pose[j, t, 2]
-                    cs[j] = ref_pose[j, t, 3]
-                    sn[j] = ref_pose[j, t, 4]
+                xs[j] = R.pose[t, 0, j]
+                ys[j] = R.pose[t, 1, j]
+                ths[j] = R.pose[t, 2, j]
+                cs[j] = R.pose[t, 3, j]
+                sn[j] = R.pose[t, 4, j]
             active |= join
         if active == 0:
             continue
         last_active = t
-        s_active[t] = active
-        # sensors of the active lanes
-        words[sound_node] &= ~active
-        for b in range(4):
-            words[light_nodes[b]] &= ~active
-        a = active
-        while a:
-            j, bit = _lowest_lane(a)
-            a ^= bit
-            if True:
-                while ph[j] < nclaps[j] and claps[j, ph[j]] < t:
-                    ph[j] += 1
-                snd = ph[j] < nclaps[j] and claps[j, ph[j]] == t
-                sec = _sector(xs[j], ys[j], cs[j], sn[j], lx, ly)
-                if noisy:
-                    sec = _sense(sec, soff[j, t - 1])
-                if snd:
-                    words[sound_node] |= bit
+        S.active[t] = active
+        sparse = pr.popcount(active) <= SPARSE
+        # sensors (few active lanes: lane by lane; else every lane in SIMD loops, the active ones clamped)
+        if sparse:
+            for b in range(4):
+                lwords[b] = 0
+            a = active
+            while a:
+                j, bit = _lowest_lane(a)
+                a ^= bit
+                sec = pr.sense_light(xs[j], ys[j], cs[j], sn[j], P, tr.sector_offset[j], t)
+                v = cv[sec]
                 for b in range(4):
-                    if code[sec, b]:
-                        words[light_nodes[b]] |= bit
-                s_pose[j, t, 0] = xs[j]
-                s_pose[j, t, 1] = ys[j]
-                s_pose[j, t, 2] = ths[j]
-                s_pose[j, t, 3] = cs[j]
-                s_pose[j, t, 4] = sn[j]
+                    if (v >> np.uint64(b)) & one:
+                        lwords[b] |= bit
+        else:
+            pr.lane_sectors(xs, ys, cs, sn, n, P, secs)
+            if P.noisy:
+                for j in range(n):
+                    secs[j] = pr.sense(secs[j], tr.sector_offset[j, t - 1])
+            pr.light_words(secs, n, cv, lwords)
+        keep = ~active
+        words[W.sound] = (words[W.sound] & keep) | (R.sound[t] & active)
+        for b in range(4):
+            words[W.light[b]] = (words[W.light[b]] & keep) | (lwords[b] & active)
+        if sparse:
+            a = active
+            while a:
+                j, bit = _lowest_lane(a)
+                a ^= bit
+                S.pose[t, 0, j] = xs[j]
+                S.pose[t, 1, j] = ys[j]
+                S.pose[t, 2, j] = ths[j]
+                S.pose[t, 3, j] = cs[j]
+                S.pose[t, 4, j] = sn[j]
+        else:
+            for j in range(L):
+                S.pose[t, 0, j] = xs[j]
+                S.pose[t, 1, j] = ys[j]
+                S.pose[t, 2, j] = ths[j]
+                S.pose[t, 3, j] = cs[j]
+                S.pose[t, 4, j] = sn[j]
         # synchronous update (all lanes; only the active ones matter)
-        _update(words, new, regs, kdeg, masks, free, buf)
+        pr.update(words, new, regs, kdeg, masks, free, buf)
         for i in range(N):
             words[i] = new[i]
-            s_words[t, i] = new[i]
-        wl = words[left_node]
-        wr = words[right_node]
-        a = active
-        while a:
-            j, bit = _lowest_lane(a)
-            a ^= bit
-            if True:
-                sh = np.uint64(j)
-                vl = 0.0
-                vr = 0.0
-                if (wl >> sh) & one:
-                    vl = speed * wfac[j, t - 1, 0] if noisy else speed
-                if (wr >> sh) & one:
-                    vr = speed * wfac[j, t - 1, 1] if noisy else speed
-                before = _dist2(xs[j], ys[j], lx, ly)
-                xs[j], ys[j], ths[j], cs[j], sn[j] = _drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, dt, L, lo, hi, noisy, pivots)
-                after = _dist2(xs[j], ys[j], lx, ly)
-                p = ph[j]
-                sc = (after < before) if p % 2 == 0 else (after > before)
-                s = 1 if sc else 0
-                s_score[j, t] = s
-                d = s - int(ref_score[j, t])
-                if d != 0:
-                    sums[j, p] += d
-                if s == 0:
-                    lb += coef[j, p]
-                frontier[j] = t
-                simulated += 1
-                if t == T:
-                    s_pose[j, T + 1, 0] = xs[j]
-                    s_pose[j, T + 1, 1] = ys[j]
-                    s_pose[j, T + 1, 2] = ths[j]
-                    s_pose[j, T + 1, 3] = cs[j]
-                    s_pose[j, T + 1, 4] = sn[j]
+            S.words[t, i] = new[i]
+        # move and score
+        pr.lane_wheels(words[W.left], words[W.right], n, lw, rw)
+        pr.lane_bits(R.odd[t], n, par)
+        if P.noisy or sparse:
+            a = active
+            while a:
+                j, bit = _lowest_lane(a)
+                a ^= bit
+                vl, vr = pr.wheel_speeds(lw[j], rw[j], P, tr.wheel_factor[j], t)
+                before = pr.dist2(xs[j], ys[j], P.light_x, P.light_y)
+                xs[j], ys[j], ths[j], cs[j], sn[j] = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
+                sc[j] = pr.score(before, pr.dist2(xs[j], ys[j], P.light_x, P.light_y), par[j])
+        else:
+            pr.lane_moves(xs, ys, ths, cs, sn, lw, rw, n, P, par, sc)
+        sw = pr.lane_word(sc, n) & active
+        S.score[t] = sw
+        d = (sw ^ R.score[t]) & active
+        while d:
+            j, bit = _lowest_lane(d)
+            d ^= bit
+            sums[j, R.phase[t, j]] += 1 if sw & bit else -1
+        if use_bound:
+            z = active & ~sw
+            while z:
+                j, bit = _lowest_lane(z)
+                z ^= bit
+                lb += tr.coef[j, R.phase[t, j]]
+        simulated += pr.popcount(active)
+        if t == T:
+            for j in range(L):
+                S.pose[T + 1, 0, j] = xs[j]
+                S.pose[T + 1, 1, j] = ys[j]
+                S.pose[T + 1, 2, j] = ths[j]
+                S.pose[T + 1, 3, j] = cs[j]
+                S.pose[T + 1, 4, j] = sn[j]
         if use_bound and lb > bound_total:
             return sums, affected, True, simulated, first_read, last_active
     return sums, affected, False, simulated, first_read, last_active
 
 
 @numba.njit(cache=True, nogil=True)
-def _commit(first, last, T, s_words, s_pose, s_score, s_active, ref_words, ref_pose, ref_score):  # pragma: no cover
-    n = ref_pose.shape[0]
-    N = ref_words.shape[1]
-    one = np.uint64(1)
+def _commit(first, last, S, R):  # pragma: no cover - compiled
+    T = R.words.shape[0] - 1
+    N = R.words.shape[1]
     for t in range(first, last + 1):
-        a = s_active[t]
+        a = S.active[t]
         if a == 0:
             continue
         for i in range(N):
-            ref_words[t, i] = (ref_words[t, i] & ~a) | (s_words[t, i] & a)
-        for j in range(n):
-            if (a >> np.uint64(j)) & one:
-                ref_score[j, t] = s_score[j, t]
-                for c in range(5):
-                    ref_pose[j, t, c] = s_pose[j, t, c]
+            R.words[t, i] = (R.words[t, i] & ~a) | (S.words[t, i] & a)
+        R.score[t] = (R.score[t] & ~a) | (S.score[t] & a)
+        b = a
+        while b:
+            j, bit = _lowest_lane(b)
+            b ^= bit
+            for c in range(5):
+                R.pose[t, c, j] = S.pose[t, c, j]
                 if t == T:
-                    for c in range(5):
-                        ref_pose[j, T + 1, c] = s_pose[j, T + 1, c]
-        s_active[t] = 0
+                    R.pose[T + 1, c, j] = S.pose[T + 1, c, j]
+        S.active[t] = 0
 
 
-def _args(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig, masks: np.ndarray):
-    is_input = np.zeros(kn.n, dtype=np.bool_)
-    is_input[list(coupling.input_nodes)] = True
-    return (
-        kn.regs, kn.k, masks, kn.free, is_input, coupling.sound, np.array(coupling.light, dtype=np.int64), coupling.code_table,
-        coupling.left, coupling.right, batch.claps, batch.n_claps, batch.perturb_step, batch.perturb_angle, batch.coef,
-        batch.sector_offset, batch.wheel_factor, world.noisy, batch.steps, world.speed, world.dt, world.wheel_base,
-        world.lo, world.hi, world.light_x, world.light_y, pivot_table(world),
-    )
+def _ref_arrays(ref: Reference) -> _RefArrays:
+    return _RefArrays(ref.words, ref.pose, ref.score, ref.sums, ref.zcum, ref.phase, ref.odd, ref.sound, ref.perturbed)
 
 
 def table_masks(kn: KernelNetwork) -> np.ndarray:
@@ -352,19 +419,348 @@ def resimulate(
     ``scratch`` comes from :func:`new_scratch`.  With ``bound``, stops (``rejected=True``) as soon as a
     lower bound of the mean error exceeds ``bound`` + :data:`sim.kernel.BOUND_MARGIN`.
     """
-    s_words, s_pose, s_score, s_active = scratch
-    s_active[:] = 0
+    scratch[3][:] = 0
+    is_input, wiring, trials, physics = ref.records  # those of (coupling, batch, world): record_reference built them
     sums, affected, rejected, simulated, first, last = interruptible(
-        _resim, node, row, *_args(kn, batch, coupling, world, masks), ref.words, ref.pose, ref.score, ref.sums, ref.zcum,
-        s_words, s_pose, s_score, s_active, bound is not None, 0.0 if bound is None else (bound + BOUND_MARGIN) * batch.n,
+        _resim, node, row, pr.Net(kn.regs, kn.k, masks, kn.free), is_input, wiring, trials,
+        physics, _ref_arrays(ref), _Scratch(*scratch), bound is not None,
+        0.0 if bound is None else (bound + BOUND_MARGIN) * batch.n,
     )
     return Resimulation(sums, int(affected), bool(rejected), int(simulated), int(first), int(last))
 
 
 def commit(res: Resimulation, ref: Reference, scratch: tuple, batch: TrialBatch) -> None:
     """Make the accepted candidate the reference (copy its changed steps in)."""
-    s_words, s_pose, s_score, s_active = scratch
     if res.affected:
-        _commit(res.first, res.last, batch.steps, s_words, s_pose, s_score, s_active, ref.words, ref.pose, ref.score)
-        _zero_cum(ref.score, batch.claps, batch.n_claps, batch.coef, ref.zcum)
+        _commit(res.first, res.last, _Scratch(*scratch), _ref_arrays(ref))
+        _zero_cum(ref.score, ref.phase, batch.coef, ref.zcum)
+    ref.sums[...] = res.sums
+
+
+# --------------------------------------------------------------------------- several candidates in one pass
+# Candidate c of a window occupies lanes c*n .. c*n + n - 1 of the words (n trials, G = 64 // n candidates):
+# its lanes read the tables with its own entry flipped, and everything else of the pass is per lane, so
+# each candidate's lanes do exactly what a pass of its own (:func:`resimulate`) does -- same steps, same
+# merges, same lower bound summed in the same order, the same early rejection -- while the per-step
+# costs (the bit-sliced update, the SIMD physics) are paid once for all of them.
+
+
+def max_candidates(n: int) -> int:
+    """How many candidates of ``n`` trials fit one pass (64-bit words)."""
+    return MAX_TRIALS // n
+
+
+def new_scratch_many(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Scratch arrays for :func:`resimulate_many` (every lane of the word)."""
+    T2 = ref.pose.shape[0]
+    return (np.zeros_like(ref.words), np.zeros((T2, 5, 64)), np.zeros_like(ref.score), np.zeros(ref.words.shape[0], dtype=np.uint64))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _spread(w, n, G):  # pragma: no cover - compiled
+    """The trial word ``w`` (n lanes) repeated for each of the G candidates."""
+    out = w
+    for c in range(1, G):
+        out |= w << np.uint64(c * n)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  # pragma: no cover - compiled
+    regs, kdeg, base_masks, free = net
+    G = cands.shape[0]
+    n = R.sums.shape[0]
+    T = R.words.shape[0] - 1
+    N = kdeg.size
+    one = np.uint64(1)
+    valid = _FULL if n == 64 else (one << np.uint64(n)) - one
+    GN = G * n
+    trial = np.zeros(64, dtype=np.int64)
+    group = np.zeros(64, dtype=np.int64)
+    gmask = np.zeros(G, dtype=np.uint64)
+    for c in range(G):
+        gmask[c] = valid << np.uint64(c * n)
+        for jj in range(n):
+            trial[c * n + jj] = jj
+            group[c * n + jj] = c
+    masks = base_masks.copy()
+    for c in range(G):
+        masks[cands[c, 0], cands[c, 1]] ^= gmask[c]
+    # 1. per candidate: the lanes reading its entry at each step of the stored trajectories
+    reads = np.zeros(T + 1, dtype=np.uint64)
+    affected = np.zeros(G, dtype=np.uint64)
+    first = np.zeros(G, dtype=np.int64)
+    last_read = np.zeros(G, dtype=np.int64)
+    lb = np.zeros(G)
+    frontier = np.full(n, T, dtype=np.int64)
+    for c in range(G):
+        node = cands[c, 0]
+        row = cands[c, 1]
+        k = kdeg[node]
+        frontier[:] = T
+        aff = np.uint64(0)
+        for t in range(1, T + 1):
+            m = valid
+            for jj in range(k):
+                r = regs[node, jj]
+                w = R.words[t, r] if is_input[r] else R.words[t - 1, r]
+                if (row >> (k - 1 - jj)) & 1:
+                    m &= w
+                else:
+                    m &= ~w
+            if m != 0:
+                reads[t] |= m << np.uint64(c * n)
+                fresh = m & ~aff
+                while fresh:
+                    j, bit = _lowest_lane(fresh)
+                    fresh ^= bit
+                    frontier[j] = t - 1
+                aff |= m
+                if first[c] == 0:
+                    first[c] = t
+                last_read[c] = t
+        affected[c] = aff
+        for j in range(n):
+            lb[c] += R.zcum[j, frontier[j]]
+    sums = np.zeros((G, n, R.sums.shape[1]), dtype=np.int64)
+    for c in range(G):
+        sums[c] = R.sums
+    rejected = np.zeros(G, dtype=np.bool_)
+    simulated = np.zeros(G, dtype=np.int64)
+    last = np.zeros(G, dtype=np.int64)
+    alive = np.uint64(0)
+    t0 = T + 1
+    for c in range(G):
+        if affected[c] == 0:
+            continue
+        if use_bound and lb[c] > bound_total[c]:
+            rejected[c] = True
+            continue
+        alive |= gmask[c]
+        t0 = min(t0, first[c])
+    # 2. lock-step re-simulation of the active lanes of every candidate still alive
+    words = np.zeros(N, dtype=np.uint64)
+    new = np.zeros(N, dtype=np.uint64)
+    buf = np.zeros(masks.shape[1], dtype=np.uint64)
+    xs = np.zeros(64)
+    ys = np.zeros(64)
+    ths = np.zeros(64)
+    cs = np.zeros(64)
+    sn = np.zeros(64)
+    secs = np.ones(64, dtype=np.int64)
+    lw = np.zeros(64, dtype=np.uint8)
+    rw = np.zeros(64, dtype=np.uint8)
+    par = np.zeros(64, dtype=np.uint8)
+    sc = np.zeros(64, dtype=np.bool_)
+    lwords = np.zeros(4, dtype=np.uint64)
+    cv = pr.code_values(W.code)
+    L = pr.lanes(GN)
+    active = np.uint64(0)
+    for t in range(t0, T + 1):
+        if alive == 0:
+            break
+        reads_t = reads[t] & alive
+        join = reads_t & ~active
+        if active == 0 and join == 0:
+            later = 0
+            for c in range(G):
+                if alive & gmask[c]:
+                    later = max(later, last_read[c])
+            if t > later:
+                break
+            continue
+        if active != 0:
+            pt = _spread(R.perturbed[t], n, G) & active
+            while pt:
+                j, bit = _lowest_lane(pt)
+                pt ^= bit
+                ths[j] = pr.turn(ths[j], tr.perturb_angle[trial[j]])
+                cs[j], sn[j] = pr.heading(ths[j])
+            diff = np.uint64(0)
+            for fi in range(free.size):
+                i = free[fi]
+                diff |= words[i] ^ _spread(R.words[t - 1, i], n, G)
+            same = np.uint64(0)
+            a = active & ~diff
+            while a:
+                j, bit = _lowest_lane(a)
+                a ^= bit
+                tj = trial[j]
+                if (xs[j] == R.pose[t, 0, tj] and ys[j] == R.pose[t, 1, tj] and ths[j] == R.pose[t, 2, tj]
+                        and cs[j] == R.pose[t, 3, tj] and sn[j] == R.pose[t, 4, tj]):
+                    same |= bit
+            merged = active & same
+            while merged:
+                j, bit = _lowest_lane(merged)
+                merged ^= bit
+                active &= ~bit
+                nxt = T + 1
+                for tt in range(t, T + 1):
+                    if (reads[tt] >> np.uint64(j)) & one:
+                        nxt = tt
+                        break
+                tj = trial[j]
+                lb[group[j]] += R.zcum[tj, nxt - 1] - R.zcum[tj, t - 1]
+            join = reads_t & ~active
+        if join != 0:
+            for i in range(N):
+                words[i] = (words[i] & ~join) | (_spread(R.words[t - 1, i], n, G) & join)
+            a = join
+            while a:
+                j, bit = _lowest_lane(a)
+                a ^= bit
+                tj = trial[j]
+                xs[j] = R.pose[t, 0, tj]
+                ys[j] = R.pose[t, 1, tj]
+                ths[j] = R.pose[t, 2, tj]
+                cs[j] = R.pose[t, 3, tj]
+                sn[j] = R.pose[t, 4, tj]
+            active |= join
+        if active == 0:
+            continue
+        for c in range(G):
+            if active & gmask[c]:
+                last[c] = t
+        S.active[t] = active
+        sparse = pr.popcount(active) <= SPARSE
+        if sparse:
+            for b in range(4):
+                lwords[b] = 0
+            a = active
+            while a:
+                j, bit = _lowest_lane(a)
+                a ^= bit
+                sec = pr.sense_light(xs[j], ys[j], cs[j], sn[j], P, tr.sector_offset[trial[j]], t)
+                v = cv[sec]
+                for b in range(4):
+                    if (v >> np.uint64(b)) & one:
+                        lwords[b] |= bit
+        else:
+            pr.lane_sectors(xs, ys, cs, sn, GN, P, secs)
+            if P.noisy:
+                for j in range(GN):
+                    secs[j] = pr.sense(secs[j], tr.sector_offset[trial[j], t - 1])
+            pr.light_words(secs, GN, cv, lwords)
+        keep = ~active
+        words[W.sound] = (words[W.sound] & keep) | (_spread(R.sound[t], n, G) & active)
+        for b in range(4):
+            words[W.light[b]] = (words[W.light[b]] & keep) | (lwords[b] & active)
+        a = active
+        while a:
+            j, bit = _lowest_lane(a)
+            a ^= bit
+            S.pose[t, 0, j] = xs[j]
+            S.pose[t, 1, j] = ys[j]
+            S.pose[t, 2, j] = ths[j]
+            S.pose[t, 3, j] = cs[j]
+            S.pose[t, 4, j] = sn[j]
+        pr.update(words, new, regs, kdeg, masks, free, buf)
+        for i in range(N):
+            words[i] = new[i]
+            S.words[t, i] = new[i]
+        pr.lane_wheels(words[W.left], words[W.right], GN, lw, rw)
+        pr.lane_bits(_spread(R.odd[t], n, G), GN, par)
+        if P.noisy or sparse:
+            a = active
+            while a:
+                j, bit = _lowest_lane(a)
+                a ^= bit
+                vl, vr = pr.wheel_speeds(lw[j], rw[j], P, tr.wheel_factor[trial[j]], t)
+                before = pr.dist2(xs[j], ys[j], P.light_x, P.light_y)
+                xs[j], ys[j], ths[j], cs[j], sn[j] = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
+                sc[j] = pr.score(before, pr.dist2(xs[j], ys[j], P.light_x, P.light_y), par[j])
+        else:
+            pr.lane_moves(xs, ys, ths, cs, sn, lw, rw, GN, P, par, sc)
+        sw = pr.lane_word(sc, GN) & active
+        S.score[t] = sw
+        d = (sw ^ _spread(R.score[t], n, G)) & active
+        while d:
+            j, bit = _lowest_lane(d)
+            d ^= bit
+            tj = trial[j]
+            sums[group[j], tj, R.phase[t, tj]] += 1 if sw & bit else -1
+        if use_bound:
+            z = active & ~sw
+            while z:
+                j, bit = _lowest_lane(z)
+                z ^= bit
+                tj = trial[j]
+                lb[group[j]] += tr.coef[tj, R.phase[t, tj]]
+        for c in range(G):
+            simulated[c] += pr.popcount(active & gmask[c])
+        if t == T:
+            a = active
+            while a:
+                j, bit = _lowest_lane(a)
+                a ^= bit
+                S.pose[T + 1, 0, j] = xs[j]
+                S.pose[T + 1, 1, j] = ys[j]
+                S.pose[T + 1, 2, j] = ths[j]
+                S.pose[T + 1, 3, j] = cs[j]
+                S.pose[T + 1, 4, j] = sn[j]
+        if use_bound:
+            for c in range(G):  # checked, as in a pass of its own, only at a step where the candidate had active lanes
+                if last[c] == t and (alive & gmask[c]) and lb[c] > bound_total[c]:
+                    rejected[c] = True
+                    alive &= ~gmask[c]
+                    active &= ~gmask[c]
+    return sums, affected, rejected, simulated, first, last
+
+
+@numba.njit(cache=True, nogil=True)
+def _commit_lanes(first, last, shift, S, R):  # pragma: no cover - compiled
+    """:func:`_commit` of the candidate whose lanes start at ``shift`` in the scratch of :func:`resimulate_many`."""
+    T = R.words.shape[0] - 1
+    N = R.words.shape[1]
+    n = R.sums.shape[0]
+    valid = _FULL if n == 64 else (np.uint64(1) << np.uint64(n)) - np.uint64(1)
+    sh = np.uint64(shift)
+    for t in range(first, last + 1):
+        a = (S.active[t] >> sh) & valid
+        if a == 0:
+            continue
+        for i in range(N):
+            R.words[t, i] = (R.words[t, i] & ~a) | ((S.words[t, i] >> sh) & a)
+        R.score[t] = (R.score[t] & ~a) | ((S.score[t] >> sh) & a)
+        b = a
+        while b:
+            j, bit = _lowest_lane(b)
+            b ^= bit
+            for c in range(5):
+                R.pose[t, c, j] = S.pose[t, c, j + shift]
+                if t == T:
+                    R.pose[T + 1, c, j] = S.pose[T + 1, c, j + shift]
+
+
+def resimulate_many(
+    kn: KernelNetwork, batch: TrialBatch, ref: Reference, cands: np.ndarray, masks: np.ndarray, scratch: tuple,
+    bounds: np.ndarray | None = None,
+) -> list[Resimulation]:
+    """:func:`resimulate` of each candidate ``cands[c] = (node, row)`` (each a one-entry change of the
+    reference network ``kn``, whose ``masks`` are unchanged), all in one pass; at most
+    :func:`max_candidates` of them.  ``bounds[c]`` is candidate c's bound (None: none).
+
+    The results are those of :func:`resimulate` called on each alone (tests check it); :func:`commit_many`
+    makes one of them the reference.  ``scratch`` comes from :func:`new_scratch_many`.
+    """
+    cands = np.ascontiguousarray(cands, dtype=np.int64).reshape(-1, 2)
+    G = cands.shape[0]
+    if not 1 <= G <= max_candidates(batch.n):
+        raise ParameterError(f"One pass holds 1 to {max_candidates(batch.n)} candidates of {batch.n} trials; got {G}.")
+    scratch[3][:] = 0
+    is_input, wiring, trials, physics = ref.records
+    bt = np.zeros(G) if bounds is None else (np.asarray(bounds, dtype=np.float64) + BOUND_MARGIN) * batch.n
+    sums, affected, rejected, simulated, first, last = interruptible(
+        _resim_many, cands, pr.Net(kn.regs, kn.k, masks, kn.free), is_input, wiring, trials, physics,
+        _ref_arrays(ref), _Scratch(*scratch), bounds is not None, bt,
+    )
+    return [Resimulation(sums[c], int(affected[c]), bool(rejected[c]), int(simulated[c]),
+                         int(first[c]) if affected[c] else 0, int(last[c]) if affected[c] else 0) for c in range(G)]
+
+
+def commit_many(res: Resimulation, index: int, ref: Reference, scratch: tuple, batch: TrialBatch) -> None:
+    """Make candidate ``index`` of a :func:`resimulate_many` pass (its result ``res``) the reference."""
+    if res.affected:
+        _commit_lanes(res.first, res.last, index * batch.n, _Scratch(*scratch), _ref_arrays(ref))
+        _zero_cum(ref.score, ref.phase, batch.coef, ref.zcum)
     ref.sums[...] = res.sums

@@ -17,12 +17,12 @@ Two entry points share one loop:
 from __future__ import annotations
 
 from collections.abc import Sequence
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from sim import world as _world
 from sim.coupling import Coupling
 from sim.network import BooleanNetwork
 from sim.scoring import errors_from_sums
@@ -33,15 +33,9 @@ from sim.world import WorldConfig
 
 __all__ = ["simulate", "evaluate", "Evaluation", "KernelNetwork", "kernel_network", "warm_up"]
 
-_move_cs = numba.njit(inline="always")(_world.move_cs)
-_pivot = numba.njit(inline="always")(_world.pivot_constants)
-_heading = numba.njit(inline="always")(_world.heading_vector)
-_turn = numba.njit(inline="always")(_world.turn)
-_sector = numba.njit(inline="always")(_world.sector_cs)
-_sense = numba.njit(inline="always")(_world.sense_sector)
-_dist2 = numba.njit(inline="always")(_world.distance2)
+from sim import primitives as pr
+from sim.primitives import FULL as _FULL, pivot_table
 
-_FULL = np.uint64(0xFFFFFFFFFFFFFFFF)
 #: Margin of the early-rejection test: E values differing by less are treated as equal, far above
 #: float rounding (~1e-15) and far below any real difference of two mean errors over <= 10^4-step trials.
 BOUND_MARGIN = 1e-9
@@ -115,213 +109,160 @@ def interruptible(compiled, *args):
         raise
 
 
-def pivot_table(world: WorldConfig) -> np.ndarray:
-    """The pivot constants of the two noiseless pivots: row 0 left wheel stopped, row 1 right wheel stopped."""
-    return np.array([_world.pivot_constants(0.0, world.speed, world.dt, world.wheel_base),
-                     _world.pivot_constants(world.speed, 0.0, world.dt, world.wheel_base)])
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _drive(x, y, th, c, s, vl, vr, dt, L, lo, hi, noisy, pivots):  # pragma: no cover - compiled
-    """One move with the pivot constants looked up (noiseless) or computed (noisy), as the reference does."""
-    if vl == vr:
-        return _move_cs(x, y, th, c, s, vl, vr, dt, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, lo, hi)
-    if noisy:
-        a, chord, ch, sh, ca, sa = _pivot(vl, vr, dt, L)
-        return _move_cs(x, y, th, c, s, vl, vr, dt, a, chord, ch, sh, ca, sa, lo, hi)
-    k = 0 if vl == 0.0 else 1
-    return _move_cs(x, y, th, c, s, vl, vr, dt, pivots[k, 0], pivots[k, 1], pivots[k, 2], pivots[k, 3], pivots[k, 4], pivots[k, 5], lo, hi)
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _update(words, new, regs, kdeg, masks, free, buf):  # pragma: no cover - compiled
-    """One synchronous update of bit-sliced ``words`` into ``new`` (inputs copied, free nodes updated).
-
-    Node i's value is its truth table (``masks[i, r]``: 0 or all ones) read through a multiplexer
-    tree on its regulators, the last regulator (least significant bit of the row) first.
-    """
-    for i in range(words.size):
-        new[i] = words[i]
-    for fi in range(free.size):
-        i = free[fi]
-        k = kdeg[i]
-        if k == 3:  # the paper's K: the same tree, unrolled
-            x2 = words[regs[i, 2]]
-            x1 = words[regs[i, 1]]
-            x0 = words[regs[i, 0]]
-            m01 = (x2 & masks[i, 1]) | (~x2 & masks[i, 0])
-            m23 = (x2 & masks[i, 3]) | (~x2 & masks[i, 2])
-            m45 = (x2 & masks[i, 5]) | (~x2 & masks[i, 4])
-            m67 = (x2 & masks[i, 7]) | (~x2 & masks[i, 6])
-            m03 = (x1 & m23) | (~x1 & m01)
-            m47 = (x1 & m67) | (~x1 & m45)
-            new[i] = (x0 & m47) | (~x0 & m03)
-            continue
-        size = 1 << k
-        for r in range(size):
-            buf[r] = masks[i, r]
-        for jj in range(k - 1, -1, -1):
-            x = words[regs[i, jj]]
-            nx = ~x
-            size >>= 1
-            for r in range(size):
-                buf[r] = (x & buf[2 * r + 1]) | (nx & buf[2 * r])
-        new[i] = buf[0]
+Record = namedtuple("Record", ["on", "states", "pose", "sector", "sound", "left", "right", "score", "final"])
+Record.__doc__ = """What :func:`_run` records (``on``) into arrays of shape (n, T, ...) (empty when off)."""
+Options = namedtuple("Options", ["sel", "track", "reads", "use_bound", "lb_start", "bound_total"])
+Options.__doc__ = """Which trials (``sel``), read tracking into ``reads``, early rejection at ``bound_total``."""
 
 
 @numba.njit(cache=True, nogil=True)
-def _run(
-    regs, kdeg, tabs, free, sound_node, light_nodes, code, left_node, right_node,
-    x0, y0, th0, state0, claps, nclaps, pstep, pangle, coef, soff, wfac, noisy,
-    T, speed, dt, L, lo, hi, lx, ly, pivots,
-    record, r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final,
-    sel, track, reads, use_bound, lb_start, bound_total,
-):  # pragma: no cover - compiled
+def _run(net, W, tr, P, rec, opt, T):  # pragma: no cover - compiled
+    regs, kdeg, tabs, free = net
+    sel = opt.sel
     n = sel.size
     N = kdeg.size
-    P = coef.shape[1]
     K = regs.shape[1]
-    sums = np.zeros((x0.size, P), dtype=np.int64)
+    sums = np.zeros((tr.x.size, tr.coef.shape[1]), dtype=np.int64)
     acc = np.zeros(tabs.shape, dtype=np.uint64)
-    masks = np.zeros(tabs.shape, dtype=np.uint64)
-    for i in range(N):
-        for r in range(tabs.shape[1]):
-            if tabs[i, r]:
-                masks[i, r] = _FULL
+    masks = pr.table_masks(tabs)
     buf = np.zeros(1 << K, dtype=np.uint64)
     mt = np.zeros(1 << K, dtype=np.uint64)
     words = np.zeros(N, dtype=np.uint64)
     new = np.zeros(N, dtype=np.uint64)
+    lwords = np.zeros(4, dtype=np.uint64)
+    cv = pr.code_values(W.code)
+    # the lanes' state, structure of arrays
     xs = np.zeros(64)
     ys = np.zeros(64)
     ths = np.zeros(64)
     cs = np.zeros(64)
     sn = np.zeros(64)
     ph = np.zeros(64, dtype=np.int64)
+    par = np.zeros(64, dtype=np.uint8)
+    cnt = np.zeros(64, dtype=np.int64)  # scores of the lane's current phase not yet added to sums
+    cf = np.zeros(64)  # coef of the lane's current phase
+    secs = np.zeros(64, dtype=np.int64)
+    lw = np.zeros(64, dtype=np.uint8)
+    rw = np.zeros(64, dtype=np.uint8)
+    sc = np.zeros(64, dtype=np.bool_)
     one = np.uint64(1)
-    lb = lb_start
+    lb = opt.lb_start
     simulated = 0
-    rejected = False
     for c0 in range(0, n, 64):
         m = min(64, n - c0)
         valid = _FULL if m == 64 else (one << np.uint64(m)) - one
         for i in range(N):
             w = np.uint64(0)
             for j in range(m):
-                if state0[sel[c0 + j], i]:
+                if tr.state0[sel[c0 + j], i]:
                     w |= one << np.uint64(j)
             words[i] = w
         for j in range(m):
             g = sel[c0 + j]
-            xs[j] = x0[g]
-            ys[j] = y0[g]
-            ths[j] = th0[g]
-            cs[j], sn[j] = _heading(ths[j])
+            xs[j] = tr.x[g]
+            ys[j] = tr.y[g]
+            ths[j] = tr.heading[g]
+            cs[j], sn[j] = pr.heading(ths[j])
             ph[j] = 0
-        if track:
+            par[j] = 0
+            cnt[j] = 0
+            cf[j] = tr.coef[g, 0]
+        if opt.track:
             acc[:, :] = 0
+        next_event = 1
         for t in range(1, T + 1):
+            # 0. the steps at which some lane is perturbed, hears the clap or changes phase (scalar)
+            snd = np.uint64(0)
+            if t >= next_event:
+                next_event = T + 1
+                for j in range(m):
+                    g = sel[c0 + j]
+                    if tr.perturb_step[g] == t:
+                        ths[j] = pr.turn(ths[j], tr.perturb_angle[g])
+                        cs[j], sn[j] = pr.heading(ths[j])
+                    p, clap = pr.advance_phase(ph[j], tr.claps[g], tr.n_claps[g], t)
+                    if p != ph[j]:
+                        sums[g, ph[j]] += cnt[j]
+                        cnt[j] = 0
+                        ph[j] = p
+                        par[j] = p & 1
+                        cf[j] = tr.coef[g, p]
+                    if clap:
+                        snd |= one << np.uint64(j)
+                    e = tr.perturb_step[g] if tr.perturb_step[g] > t else T + 1
+                    if p < tr.n_claps[g]:
+                        cl = tr.claps[g, p]
+                        e = min(e, cl if cl > t else t + 1)
+                    next_event = min(next_event, e)
             # 1. sensors at the current pose (after this step's perturbation) -> clamp the inputs
-            words[sound_node] = np.uint64(0)
+            pr.lane_sectors(xs, ys, cs, sn, m, P, secs)
+            if P.noisy:
+                for j in range(m):
+                    secs[j] = pr.sense(secs[j], tr.sector_offset[sel[c0 + j], t - 1])
+            pr.light_words(secs, m, cv, lwords)
+            words[W.sound] = snd
             for b in range(4):
-                words[light_nodes[b]] = np.uint64(0)
-            for j in range(m):
-                g = sel[c0 + j]
-                if pstep[g] == t:
-                    ths[j] = _turn(ths[j], pangle[g])
-                    cs[j], sn[j] = _heading(ths[j])
-                while ph[j] < nclaps[g] and claps[g, ph[j]] < t:
-                    ph[j] += 1
-                snd = ph[j] < nclaps[g] and claps[g, ph[j]] == t
-                sec = _sector(xs[j], ys[j], cs[j], sn[j], lx, ly)
-                if noisy:
-                    sec = _sense(sec, soff[g, t - 1])
-                bit = one << np.uint64(j)
-                if snd:
-                    words[sound_node] |= bit
-                for b in range(4):
-                    if code[sec, b]:
-                        words[light_nodes[b]] |= bit
-                if record:
-                    r_pose[g, t - 1, 0] = xs[j]
-                    r_pose[g, t - 1, 1] = ys[j]
-                    r_pose[g, t - 1, 2] = ths[j]
-                    r_pose[g, t - 1, 3] = cs[j]
-                    r_pose[g, t - 1, 4] = sn[j]
-                    r_sector[g, t - 1] = sec
-                    r_sound[g, t - 1] = 1 if snd else 0
+                words[W.light[b]] = lwords[b]
+            if rec.on:
+                for j in range(m):
+                    g = sel[c0 + j]
+                    rec.pose[g, t - 1, 0] = xs[j]
+                    rec.pose[g, t - 1, 1] = ys[j]
+                    rec.pose[g, t - 1, 2] = ths[j]
+                    rec.pose[g, t - 1, 3] = cs[j]
+                    rec.pose[g, t - 1, 4] = sn[j]
+                    rec.sector[g, t - 1] = secs[j]
+                    rec.sound[g, t - 1] = (snd >> np.uint64(j)) & one
             # 2. synchronous update of the free nodes from the clamped state
-            _update(words, new, regs, kdeg, masks, free, buf)
-            if track:
-                for fi in range(free.size):
-                    i = free[fi]
-                    k = kdeg[i]
-                    mt[0] = valid
-                    size = 1
-                    for jj in range(k):
-                        x = words[regs[i, jj]]
-                        for r in range(size - 1, -1, -1):
-                            p = mt[r]
-                            mt[2 * r + 1] = p & x
-                            mt[2 * r] = p & ~x
-                        size <<= 1
-                    for r in range(size):
-                        acc[i, r] |= mt[r]
+            pr.update(words, new, regs, kdeg, masks, free, buf)
+            if opt.track:
+                pr.track_reads(words, regs, kdeg, free, valid, mt, acc)
             for i in range(N):
                 words[i] = new[i]
             # 3. outputs of the new state drive the wheels; 4. move and score
-            wl = words[left_node]
-            wr = words[right_node]
+            pr.lane_wheels(words[W.left], words[W.right], m, lw, rw)
+            if P.noisy:
+                for j in range(m):
+                    g = sel[c0 + j]
+                    vl, vr = pr.wheel_speeds(lw[j], rw[j], P, tr.wheel_factor[g], t)
+                    before = pr.dist2(xs[j], ys[j], P.light_x, P.light_y)
+                    xs[j], ys[j], ths[j], cs[j], sn[j] = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
+                    sc[j] = pr.score(before, pr.dist2(xs[j], ys[j], P.light_x, P.light_y), ph[j])
+            else:
+                pr.lane_moves(xs, ys, ths, cs, sn, lw, rw, m, P, par, sc)
             for j in range(m):
-                g = sel[c0 + j]
-                sh = np.uint64(j)
-                lft = (wl >> sh) & one
-                rgt = (wr >> sh) & one
-                vl = 0.0
-                vr = 0.0
-                if lft:
-                    vl = speed * wfac[g, t - 1, 0] if noisy else speed
-                if rgt:
-                    vr = speed * wfac[g, t - 1, 1] if noisy else speed
-                before = _dist2(xs[j], ys[j], lx, ly)
-                xs[j], ys[j], ths[j], cs[j], sn[j] = _drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, dt, L, lo, hi, noisy, pivots)
-                after = _dist2(xs[j], ys[j], lx, ly)
-                if ph[j] % 2 == 0:
-                    s = after < before
-                else:
-                    s = after > before
-                if s:
-                    sums[g, ph[j]] += 1
-                else:
-                    lb += coef[g, ph[j]]
-                if record:
-                    r_left[g, t - 1] = lft
-                    r_right[g, t - 1] = rgt
-                    r_score[g, t - 1] = 1 if s else 0
+                cnt[j] += sc[j]
+            if opt.use_bound:
+                for j in range(m):
+                    if not sc[j]:
+                        lb += cf[j]
+            if rec.on:
+                for j in range(m):
+                    g = sel[c0 + j]
+                    sh = np.uint64(j)
+                    rec.left[g, t - 1] = lw[j]
+                    rec.right[g, t - 1] = rw[j]
+                    rec.score[g, t - 1] = sc[j]
                     for i in range(N):
-                        r_states[g, t - 1, i] = (words[i] >> sh) & one
+                        rec.states[g, t - 1, i] = (words[i] >> sh) & one
             simulated += m
-            if use_bound and lb > bound_total:
-                rejected = True
-                return sums, simulated, rejected
-        if track:
-            for fi in range(free.size):
-                i = free[fi]
-                for r in range(1 << kdeg[i]):
-                    a = acc[i, r]
-                    if a != 0:
-                        for j in range(m):
-                            if (a >> np.uint64(j)) & one:
-                                reads[sel[c0 + j], i, r] = True
-        if record:
+            if opt.use_bound and lb > opt.bound_total:
+                for j in range(m):
+                    sums[sel[c0 + j], ph[j]] += cnt[j]
+                return sums, simulated, True
+        for j in range(m):
+            sums[sel[c0 + j], ph[j]] += cnt[j]
+        if opt.track:
+            pr.flush_reads(acc, kdeg, free, sel, c0, m, opt.reads)
+        if rec.on:
             for j in range(m):
                 g = sel[c0 + j]
-                r_final[g, 0] = xs[j]
-                r_final[g, 1] = ys[j]
-                r_final[g, 2] = ths[j]
-                r_final[g, 3] = cs[j]
-                r_final[g, 4] = sn[j]
-    return sums, simulated, rejected
+                rec.final[g, 0] = xs[j]
+                rec.final[g, 1] = ys[j]
+                rec.final[g, 2] = ths[j]
+                rec.final[g, 3] = cs[j]
+                rec.final[g, 4] = sn[j]
+    return sums, simulated, False
 
 
 def _call(
@@ -337,14 +278,9 @@ def _call(
     reads = np.zeros((n, *kn.tables.shape) if track else (0, 0, 0), dtype=np.bool_)
     sel = np.arange(n, dtype=np.int64) if trials is None else np.asarray(trials, dtype=np.int64)
     sums, simulated, rejected = interruptible(
-        _run,
-        kn.regs, kn.k, kn.tables, kn.free, coupling.sound, np.array(coupling.light, dtype=np.int64), coupling.code_table,
-        coupling.left, coupling.right,
-        batch.x, batch.y, batch.heading, batch.state0, batch.claps, batch.n_claps, batch.perturb_step, batch.perturb_angle,
-        batch.coef, batch.sector_offset, batch.wheel_factor, world.noisy,
-        T, world.speed, world.dt, world.wheel_base, world.lo, world.hi, world.light_x, world.light_y, pivot_table(world),
-        record, r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final,
-        sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n,
+        _run, pr.net_arrays(kn), pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world),
+        Record(record, r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final),
+        Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), T,
     )
     return sums, simulated, rejected, reads, (r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final)
 

@@ -1,0 +1,107 @@
+"""sim.primitives: the SIMD lane loops do exactly the scalar physics, lane by lane; the kernels built on them
+equal the reference on lane counts around the vector width."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import pytest
+
+from sim import primitives as pr
+from sim import world as W
+from sim.coupling import Coupling
+from sim.kernel import simulate
+from sim.network import random_network
+from sim.reference import run_reference
+from sim.task import TaskConfig
+from sim.trials import make_trials
+from sim.world import WorldConfig
+
+
+@numba.njit
+def _sectors(xs, ys, cs, sn, m, P, out):
+    pr.lane_sectors(xs, ys, cs, sn, m, P, out)
+
+
+@numba.njit
+def _moves(xs, ys, ths, cs, sn, lw, rw, m, P, par, sc):
+    pr.lane_moves(xs, ys, ths, cs, sn, lw, rw, m, P, par, sc)
+
+
+@numba.njit
+def _words(secs, m, cv, out):
+    pr.light_words(secs, m, cv, out)
+
+
+@numba.njit
+def _bits(word, m, out):
+    pr.lane_bits(word, m, out)
+    return pr.lane_word(out, m), pr.popcount(word)
+
+
+def _poses(rng, n):
+    th = rng.uniform(-math.pi, math.pi, 64)
+    xs, ys = rng.uniform(0.0, 1.0, 64), rng.uniform(0.0, 1.0, 64)
+    # edge cases: the light exactly ahead, behind, on a sector border, at the robot's position
+    xs[:4], ys[:4], th[:4] = [0.5, 0.5, 0.5, 1.0], [0.5, 0.5, 1.0, 1.0], [math.pi / 4, -3 * math.pi / 4, math.pi / 8, 0.0]
+    return xs, ys, th, np.cos(th), np.sin(th)
+
+
+@pytest.mark.parametrize("m", [1, 15, 16, 17, 30, 33, 64])
+def test_lane_sectors_and_light_words_equal_the_scalar_sensor(m):
+    rng = np.random.default_rng(m)
+    P = pr.physics(WorldConfig(light_x=float(rng.uniform()), light_y=1.0))
+    xs, ys, th, cs, sn = _poses(rng, m)
+    secs = np.ones(64, dtype=np.int64)
+    _sectors(xs, ys, cs, sn, m, P, secs)
+    assert [int(v) for v in secs[:m]] == [W.sector_cs(xs[j], ys[j], cs[j], sn[j], P.light_x, P.light_y) for j in range(m)]
+    for code in ("gray", "johnson"):
+        table = Coupling(light_code=code).code_table
+        out = np.zeros(4, dtype=np.uint64)
+        _words(secs, m, pr.code_values(table), out)
+        expect = [sum(int(table[secs[j], b]) << j for j in range(m)) for b in range(4)]
+        assert [int(w) for w in out] == expect
+
+
+@pytest.mark.parametrize("m", [1, 17, 30, 64])
+@pytest.mark.parametrize("world", [WorldConfig(), WorldConfig(speed=0.05, wheel_base=0.04, body_radius=0.05)])
+def test_lane_moves_equal_the_scalar_drive_and_score(m, world):
+    rng = np.random.default_rng(m)
+    P = pr.physics(world)
+    xs, ys, th, cs, sn = _poses(rng, m)
+    xs[4:8] = [0.0, 1.0, world.lo, world.hi]  # at and beyond the walls
+    lw, rw = rng.integers(0, 2, 64).astype(np.uint8), rng.integers(0, 2, 64).astype(np.uint8)
+    par = rng.integers(0, 2, 64).astype(np.uint8)
+    got = [a.copy() for a in (xs, ys, th, cs, sn)]
+    sc = np.zeros(64, dtype=np.bool_)
+    _moves(*got, lw, rw, m, P, par, sc)
+    for j in range(m):
+        vl, vr = world.speed * lw[j], world.speed * rw[j]
+        pc = W.pivot_constants(vl, vr, world.dt, world.wheel_base) if vl != vr else (0.0, 0.0, 1.0, 0.0, 1.0, 0.0)
+        new = W.move_cs(xs[j], ys[j], th[j], cs[j], sn[j], vl, vr, world.dt, *pc, world.lo, world.hi)
+        assert tuple(a[j] for a in got) == new
+        before, after = W.distance2(xs[j], ys[j], 1.0, 1.0), W.distance2(new[0], new[1], 1.0, 1.0)
+        assert sc[j] == ((after > before) if par[j] else (after < before))
+
+
+def test_lane_bits_word_and_popcount_round_trip():
+    rng = np.random.default_rng(0)
+    for m in (1, 16, 30, 64):
+        for _ in range(20):
+            word = np.uint64(int(rng.integers(0, 2**63)) * 2 + int(rng.integers(0, 2)))
+            out = np.zeros(64, dtype=np.uint8)
+            back, count = _bits(word, m, out)
+            mask = (1 << m) - 1
+            assert int(back) == int(word) & mask and count == bin(int(word)).count("1")
+            assert [int(b) for b in out[:m]] == [(int(word) >> j) & 1 for j in range(m)]
+
+
+@pytest.mark.parametrize("n_trials", [1, 15, 16, 17, 31, 33, 48])
+@pytest.mark.parametrize("world", [WorldConfig(), WorldConfig(sensor_noise=0.2, actuator_noise=0.1)])
+def test_kernel_equals_reference_around_the_vector_width(n_trials, world):
+    task = TaskConfig(steps=60, n_claps=2, clap_range=(1, 8), start_state="random")
+    net = random_network(20, 3, rng=n_trials)
+    specs = make_trials(n_trials, task, 20, n_trials + 1)
+    assert run_reference(net, specs, world=world, task=task).equals(simulate(net, specs, world=world, task=task))
