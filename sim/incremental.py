@@ -30,7 +30,7 @@ import numpy as np
 from logs.errors import ParameterError
 from sim import primitives as pr
 from sim.coupling import Coupling
-from sim.kernel import BOUND_MARGIN, KernelNetwork, _call, interruptible
+from sim.kernel import BOUND_MARGIN, KernelNetwork, _call, entry_point, interruptible
 from sim.primitives import FULL as _FULL
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
@@ -74,6 +74,9 @@ class Reference:
     perturbed: np.ndarray
     records: tuple = ()
     """(is_input, Wiring, Trials, Physics) of the batch, built once for every :func:`resimulate` call."""
+    entry: tuple | None = None
+    """(key, records, entry point) of :func:`resimulate`'s compiled call, built on its first call (the records of
+    the network, masks and scratch arrays it was given, and :func:`sim.kernel.entry_point` for their types)."""
 
 
 _RefArrays = namedtuple("_RefArrays", ["words", "pose", "score", "sums", "zcum", "phase", "odd", "sound", "perturbed"])
@@ -421,11 +424,15 @@ def resimulate(
     """
     scratch[3][:] = 0
     is_input, wiring, trials, physics = ref.records  # those of (coupling, batch, world): record_reference built them
-    sums, affected, rejected, simulated, first, last = interruptible(
-        _resim, node, row, pr.Net(kn.regs, kn.k, masks, kn.free), is_input, wiring, trials,
-        physics, _ref_arrays(ref), _Scratch(*scratch), bound is not None,
-        0.0 if bound is None else (bound + BOUND_MARGIN) * batch.n,
-    )
+    key = (id(kn.regs), id(kn.k), id(kn.free), id(masks), id(scratch[0]))
+    if ref.entry is None or ref.entry[0] != key:  # the same records and types on every call with this reference: build
+        rec = (pr.Net(kn.regs, kn.k, masks, kn.free), is_input, wiring, trials, physics, _ref_arrays(ref), _Scratch(*scratch))
+        ref.entry = (key, rec, None)  # them and dispatch once
+    rec = ref.entry[1]
+    args = (int(node), int(row), *rec, bound is not None, 0.0 if bound is None else float((bound + BOUND_MARGIN) * batch.n))
+    if ref.entry[2] is None:
+        ref.entry = (key, rec, entry_point(_resim, args))
+    sums, affected, rejected, simulated, first, last = interruptible(ref.entry[2], *args)
     return Resimulation(sums, int(affected), bool(rejected), int(simulated), int(first), int(last))
 
 

@@ -95,6 +95,19 @@ class Evaluation:
         return float(np.mean(self.errors)) if self.errors is not None else float("inf")
 
 
+def entry_point(compiled, args):
+    """The compiled entry of the numba function ``compiled`` for the types of ``args`` (compiled or loaded now if needed).
+
+    Calling it skips numba's type dispatch of every call (tens of microseconds for arguments that are
+    records), so call it only with arguments of exactly these types -- the hot loops that use it keep
+    their records and change only scalars of the same type between calls.
+    """
+    sig = tuple(compiled.typeof_pyval(a) for a in args)
+    if sig not in compiled.overloads:
+        compiled.compile(sig)
+    return compiled.overloads[sig].entry_point
+
+
 def interruptible(compiled, *args):
     """Call a compiled function; a Ctrl-C that arrives inside it comes out as KeyboardInterrupt.
 
