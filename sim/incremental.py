@@ -304,7 +304,7 @@ def _resim(node, row, net, is_input, W, tr, P, R, S, use_bound, bound_total):  #
             while a:
                 j, bit = _lowest_lane(a)
                 a ^= bit
-                sec = pr.sense_light(xs[j], ys[j], cs[j], sn[j], P, tr.sector_offset[j], t)
+                sec = pr.sense_light(xs[j], ys[j], cs[j], sn[j], P, tr.sector_offset, j, t)
                 v = cv[sec]
                 for b in range(4):
                     if (v >> np.uint64(b)) & one:
@@ -349,7 +349,7 @@ def _resim(node, row, net, is_input, W, tr, P, R, S, use_bound, bound_total):  #
             while a:
                 j, bit = _lowest_lane(a)
                 a ^= bit
-                vl, vr = pr.wheel_speeds(lw[j], rw[j], P, tr.wheel_factor[j], t)
+                vl, vr = pr.wheel_speeds(lw[j], rw[j], P, tr.wheel_factor, j, t)
                 before = pr.dist2(xs[j], ys[j], P.light_x, P.light_y)
                 xs[j], ys[j], ths[j], cs[j], sn[j] = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
                 sc[j] = pr.score(before, pr.dist2(xs[j], ys[j], P.light_x, P.light_y), par[j])
@@ -637,7 +637,7 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
             while a:
                 j, bit = _lowest_lane(a)
                 a ^= bit
-                sec = pr.sense_light(xs[j], ys[j], cs[j], sn[j], P, tr.sector_offset[trial[j]], t)
+                sec = pr.sense_light(xs[j], ys[j], cs[j], sn[j], P, tr.sector_offset, trial[j], t)
                 v = cv[sec]
                 for b in range(4):
                     if (v >> np.uint64(b)) & one:
@@ -672,7 +672,7 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
             while a:
                 j, bit = _lowest_lane(a)
                 a ^= bit
-                vl, vr = pr.wheel_speeds(lw[j], rw[j], P, tr.wheel_factor[trial[j]], t)
+                vl, vr = pr.wheel_speeds(lw[j], rw[j], P, tr.wheel_factor, trial[j], t)
                 before = pr.dist2(xs[j], ys[j], P.light_x, P.light_y)
                 xs[j], ys[j], ths[j], cs[j], sn[j] = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
                 sc[j] = pr.score(before, pr.dist2(xs[j], ys[j], P.light_x, P.light_y), par[j])

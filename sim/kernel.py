@@ -193,7 +193,7 @@ def _run(net, W, tr, P, rec, opt, T):  # pragma: no cover - compiled
                     if tr.perturb_step[g] == t:
                         ths[j] = pr.turn(ths[j], tr.perturb_angle[g])
                         cs[j], sn[j] = pr.heading(ths[j])
-                    p, clap = pr.advance_phase(ph[j], tr.claps[g], tr.n_claps[g], t)
+                    p, clap = pr.advance_phase(ph[j], tr.claps, g, tr.n_claps[g], t)
                     if p != ph[j]:
                         sums[g, ph[j]] += cnt[j]
                         cnt[j] = 0
@@ -237,7 +237,7 @@ def _run(net, W, tr, P, rec, opt, T):  # pragma: no cover - compiled
             if P.noisy:
                 for j in range(m):
                     g = sel[c0 + j]
-                    vl, vr = pr.wheel_speeds(lw[j], rw[j], P, tr.wheel_factor[g], t)
+                    vl, vr = pr.wheel_speeds(lw[j], rw[j], P, tr.wheel_factor, g, t)
                     before = pr.dist2(xs[j], ys[j], P.light_x, P.light_y)
                     xs[j], ys[j], ths[j], cs[j], sn[j] = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
                     sc[j] = pr.score(before, pr.dist2(xs[j], ys[j], P.light_x, P.light_y), ph[j])

@@ -108,20 +108,20 @@ def drive(x, y, th, c, s, vl, vr, P):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def sense_light(x, y, c, s, P, offsets, t):  # pragma: no cover - compiled
-    """The light sector seen at step ``t`` (``offsets``: the trial's sensor-noise offsets, read when noisy)."""
+def sense_light(x, y, c, s, P, offsets, g, t):  # pragma: no cover - compiled
+    """The light sector trial ``g`` sees at step ``t`` (``offsets``: the batch's sensor-noise offsets, read when noisy)."""
     sec = sector(x, y, c, s, P.light_x, P.light_y)
     if P.noisy:
-        sec = sense(sec, offsets[t - 1])
+        sec = sense(sec, offsets[g, t - 1])
     return sec
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def advance_phase(ph, claps, nclaps, t):  # pragma: no cover - compiled
-    """(phase of step ``t``, whether ``t`` is a clap step) from the phase of step ``t - 1`` (``claps``: the trial's row)."""
-    while ph < nclaps and claps[ph] < t:
+def advance_phase(ph, claps, g, nclaps, t):  # pragma: no cover - compiled
+    """(phase of step ``t``, whether ``t`` is a clap step) of trial ``g`` from its phase of step ``t - 1``."""
+    while ph < nclaps and claps[g, ph] < t:
         ph += 1
-    return ph, ph < nclaps and claps[ph] == t
+    return ph, ph < nclaps and claps[g, ph] == t
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -131,14 +131,18 @@ def score(before, after, phase):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def wheel_speeds(lft, rgt, P, wfac, t):  # pragma: no cover - compiled
-    """The two wheel speeds of binary outputs (``wfac``: the trial's actuator-noise factors, read when noisy)."""
+def wheel_speeds(lft, rgt, P, wfac, g, t):  # pragma: no cover - compiled
+    """The two wheel speeds of trial ``g``'s binary outputs (``wfac``: the batch's actuator-noise factors, read when noisy).
+
+    (The per-trial arrays are indexed here rather than sliced by the caller: a slice is a view, whose
+    reference counting costs more than the move.)
+    """
     vl = 0.0
     vr = 0.0
     if lft:
-        vl = P.speed * wfac[t - 1, 0] if P.noisy else P.speed
+        vl = P.speed * wfac[g, t - 1, 0] if P.noisy else P.speed
     if rgt:
-        vr = P.speed * wfac[t - 1, 1] if P.noisy else P.speed
+        vr = P.speed * wfac[g, t - 1, 1] if P.noisy else P.speed
     return vl, vr
 
 

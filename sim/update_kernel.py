@@ -79,8 +79,8 @@ def _run_scheme(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
             if tr.perturb_step[g] == t:
                 th = pr.turn(th, tr.perturb_angle[g])
                 c, s = pr.heading(th)
-            ph, snd = pr.advance_phase(ph, tr.claps[g], tr.n_claps[g], t)
-            sec = pr.sense_light(x, y, c, s, P, tr.sector_offset[g], t)
+            ph, snd = pr.advance_phase(ph, tr.claps, g, tr.n_claps[g], t)
+            sec = pr.sense_light(x, y, c, s, P, tr.sector_offset, g, t)
             state[W.sound] = 1 if snd else 0
             for b in range(4):
                 state[W.light[b]] = W.code[sec, b]
@@ -129,7 +129,7 @@ def _run_scheme(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
             # 3. outputs of the new state drive the wheels; 4. move and score
             lft = state[W.left]
             rgt = state[W.right]
-            vl, vr = pr.wheel_speeds(lft, rgt, P, tr.wheel_factor[g], t)
+            vl, vr = pr.wheel_speeds(lft, rgt, P, tr.wheel_factor, g, t)
             before = pr.dist2(x, y, P.light_x, P.light_y)
             x, y, th, c, s = pr.drive(x, y, th, c, s, vl, vr, P)
             sc = pr.score(before, pr.dist2(x, y, P.light_x, P.light_y), ph)

@@ -114,7 +114,7 @@ def _run(net, A, tr, P, rec, opt, T):  # pragma: no cover - compiled
                 sh = np.uint64(j)
                 lft = (wl >> sh) & one
                 rgt = (wr >> sh) & one
-                vl, vr = pr.wheel_speeds(lft, rgt, P, tr.wheel_factor[g], t)
+                vl, vr = pr.wheel_speeds(lft, rgt, P, tr.wheel_factor, g, t)
                 nx, ny, nth, nc, ns = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
                 blocked = _collides(nx, ny, A.radius, A.size, A.boxes, A.cylinders)
                 if not blocked:
