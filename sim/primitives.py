@@ -134,8 +134,8 @@ def score(before, after, phase):  # pragma: no cover - compiled
 def wheel_speeds(lft, rgt, P, wfac, g, t):  # pragma: no cover - compiled
     """The two wheel speeds of trial ``g``'s binary outputs (``wfac``: the batch's actuator-noise factors, read when noisy).
 
-    (The per-trial arrays are indexed here rather than sliced by the caller: a slice is a view, whose
-    reference counting costs more than the move.)
+    (The batch's arrays are indexed here rather than sliced per lane by the caller, which saves a view per
+    lane and step; the design-run timing did not change measurably.)
     """
     vl = 0.0
     vr = 0.0
