@@ -25,7 +25,7 @@ from sim.coupling import Coupling
 from collections import namedtuple
 
 from sim import primitives as pr
-from sim.kernel import BOUND_MARGIN, Evaluation, KernelNetwork, Options, Record, interruptible
+from sim.kernel_types import BOUND_MARGIN, Evaluation, KernelNetwork, Options, Record, interruptible
 from sim.scoring import errors_from_sums
 from sim.trace import Trace
 from sim.trials import TrialBatch

@@ -63,11 +63,9 @@ def test_no_import_circle_in_the_analysis_layer():
     assert list(nx.simple_cycles(h)) == []
 
 
-def test_no_import_circle_among_the_modules_of_logs_and_design():
-    # sim.kernel <-> sim.update_kernel (the update kernel reuses the kernel's physics, the kernel dispatches
-    # to it) goes with the shared compiled primitives of issue 14
+def test_no_import_circle_among_the_modules_of_logs_sim_and_design():
     g = import_graph()
-    for pkg in ("logs", "design"):
+    for pkg in ("logs", "sim", "design"):
         h = g.subgraph([m for m in g if m.split(".")[0] == pkg and m != pkg])
         assert list(nx.simple_cycles(h)) == [], pkg
 
