@@ -41,6 +41,9 @@ def kernel_network(net: BooleanNetwork, coupling: Coupling) -> KernelNetwork:
     """Convert ``net`` for the kernel under ``coupling`` (checks that the coupled nodes exist)."""
     coupling.check(net.n)
     regs, k, tabs = net.padded()
+    # a writable copy, as the design's evaluator (which edits regs in place) holds: numba types an array's
+    # writability into the signature, so one kind of array means one compiled specialisation of the kernel
+    regs = np.array(regs)
     inputs = set(coupling.input_nodes)
     free = np.array([i for i in range(net.n) if i not in inputs], dtype=np.int64)
     return KernelNetwork(regs, k, np.array(tabs, dtype=np.uint8), free)
