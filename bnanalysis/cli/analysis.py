@@ -41,6 +41,10 @@ def register(sub) -> None:
     v.add_argument("--analysis", type=Path, help="directory written by 'bnrobot analyze' for this recording")
     v.add_argument("--out", type=Path, help="output .rrd (default: the input with .rrd; view.rrd in a directory)")
     options.add_force(v, "an existing .rrd")
+    sel = v.add_mutually_exclusive_group()
+    sel.add_argument("--trials", type=int, nargs="+", metavar="I", help="a run: the trials (0-based, as recorded) shown in full "
+                     "detail, a tab each (default: the first 8 and the best and the worst by error; every trial is in the overview)")
+    sel.add_argument("--all-trials", action="store_true", help="a run: every trial in full detail (slow for many trials)")
     v.add_argument("--spawn", action="store_true", help="open the rerun viewer (needs a display; says so when there is none)")
     options.add_task(v, roles=False)
     v.set_defaults(func=cmd_view, compiles=True)
@@ -182,7 +186,9 @@ def cmd_view(args) -> int:
             raise ParameterError(f"The '--task' option says {args.task!r} but the recording '{args.input}' is of the task {recorded!r}.")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        path = convert(args.input, out, analysis_dir=args.analysis, spawn=args.spawn)
+        report: dict = {}
+        path = convert(args.input, out, analysis_dir=args.analysis, spawn=args.spawn,
+                       trials="all" if args.all_trials else args.trials, report=report)
     truncated = [w for w in caught if issubclass(w.category, TruncatedRecordingWarning)]
     if truncated:
         options.warn(args, f"the recording '{args.input}' is truncated (an interrupted or cut file): showing its complete "
@@ -190,5 +196,9 @@ def cmd_view(args) -> int:
     for w in caught:
         if "Viewer" in type(w.message).__name__ or (args.spawn and w not in truncated):
             options.warn(args, str(w.message))
+    if "detailed" in report:
+        det, every = report["detailed"], report["trials"]
+        options.say(args, f"{len(every)} trials in the overview; detailed tabs for trial{'s' if len(det) != 1 else ''} "
+                    f"{', '.join(map(str, det)) or 'none'}" + ("" if len(det) == len(every) else " (choose with --trials I [I ...] or --all-trials)"))
     options.say(args, f"rerun recording written to {path} (open it with: rerun {path})")
     return 0

@@ -1,9 +1,11 @@
 """The default layouts (rerun blueprints) of the views.
 
-* A run: one tab per trial (the first :data:`MAX_TRIAL_TABS`), each with the arena (robot, heading
+* A run: first a tab with every trial (``/overview``: all trails, all robots at the current step,
+  every running error, and the list of trials saying which are detailed); then one tab per detailed
+  trial (:attr:`~bnanalysis.views.run_view.RunLayout.detailed`), each with the arena (robot, heading
   and the trail up to the time cursor), the BN raster with its cursor, the time series (sensors,
   wheels, score and running error), the events, and with a landscape the transition graph and the
-  basin/transient status; plus a tab with every trial's trail together.
+  basin/transient status.
 * A design search: the error plot (current, candidates, accepted moves, phase starts), the moves
   and the phase, the events and the configuration.
 * A campaign: every run's error curve in one plot, the events and the summary.
@@ -15,7 +17,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from bnanalysis.views.run_view import NAME_MARGIN, RunLayout, trial_path
+from bnanalysis.views.run_view import NAME_MARGIN, OVERVIEW, RunLayout, trial_path
 from bnanalysis.views.stream import ITERATION, STEP
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -23,10 +25,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from bnanalysis.views.search_view import CampaignLayout, SearchLayout
 
-__all__ = ["run_blueprint", "search_blueprint", "campaign_blueprint", "MAX_TRIAL_TABS", "history_range"]
-
-MAX_TRIAL_TABS = 16
-"""Trials with a tab of their own; the others are in the data (change a view's origin to see them)."""
+__all__ = ["run_blueprint", "search_blueprint", "campaign_blueprint", "history_range"]
 
 
 def history_range(timeline: str = STEP) -> Any:
@@ -82,6 +81,28 @@ def _trial_tab(layout: RunLayout, trial: int) -> Any:
     return rrb.Horizontal(*cols, column_shares=shares, name=f"trial {trial}")
 
 
+def _overview_tab(layout: RunLayout) -> Any:
+    import rerun.blueprint as rrb
+
+    o = OVERVIEW
+    arena = rrb.Spatial2DView(
+        name=f"all {len(layout.trials)} trials: trails and robots",
+        origin=o,
+        contents=f"{o}/world/**",
+        background=[20, 20, 20],
+    )
+    return rrb.Horizontal(
+        arena,
+        rrb.Vertical(
+            rrb.TimeSeriesView(name="running error, every trial", origin=f"{o}/score"),
+            rrb.TextDocumentView(name="trials (which are detailed)", origin=f"{o}/trials"),
+            row_shares=[1, 1],
+        ),
+        column_shares=[3, 2],
+        name="all trials",
+    )
+
+
 def run_blueprint(layout: RunLayout, *, compact: bool = False, play_state: str | None = None) -> rrb.Blueprint:
     """The default blueprint of a run (see the module docstring).
 
@@ -96,17 +117,8 @@ def run_blueprint(layout: RunLayout, *, compact: bool = False, play_state: str |
     """
     import rerun.blueprint as rrb
 
-    tabs = [_trial_tab(layout, t) for t in layout.trials[:MAX_TRIAL_TABS]]
-    if layout.trials:
-        p0 = trial_path(layout.trials[0])
-        overview = rrb.Spatial2DView(
-            name="all trials: trails",
-            origin="/",
-            contents=[f"{p0}/world", f"{p0}/world/arena/**", *[f"{trial_path(t)}/world/trail" for t in layout.trials]],
-            time_ranges=history_range(),
-            background=[20, 20, 20],
-        )
-        tabs.append(overview)
+    tabs = [_overview_tab(layout)] if layout.trials else []
+    tabs += [_trial_tab(layout, t) for t in layout.detailed]
     return rrb.Blueprint(
         rrb.Tabs(*tabs, active_tab=0) if tabs else rrb.Tabs(),
         _time_panel(STEP, compact, play_state),

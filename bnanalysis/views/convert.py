@@ -110,6 +110,8 @@ def convert(
     spawn: bool = False,
     overwrite: bool = True,
     compute_landscape: bool = True,
+    trials: Any = None,
+    report: dict[str, Any] | None = None,
 ) -> Path:
     """Convert a run recording, a design search log or a campaign directory into an ``.rrd`` file.
 
@@ -131,6 +133,13 @@ def convert(
         Whether an existing ``out_rrd`` may be replaced.
     compute_landscape : bool, default=True
         Compute the landscape of a run when no ``analysis_dir`` is given.
+    trials : None, ``"all"`` or iterable of int
+        A run's trials shown in full detail (a tab each; :func:`bnanalysis.views.run_view.select_trials`):
+        by default the first :data:`~bnanalysis.views.run_view.DETAIL_FIRST` and the best and the worst
+        by error.  Every trial is in the overview whatever this says.
+    report : dict, optional
+        Filled with what was logged: ``report["detailed"]``, the detailed trials, and ``report["trials"]``,
+        all of them (a run only).
 
     Returns
     -------
@@ -144,7 +153,8 @@ def convert(
         or not a campaign directory.
     ParameterError
         If ``out_rrd`` is not a ``.rrd`` path (or exists and ``overwrite`` is false), or
-        ``analysis_dir`` is not an analysis of this recording (or is given for a search log).
+        ``analysis_dir`` is not an analysis of this recording (or is given for a search log), or ``trials``
+        names a trial that the recording does not have, or is given for another kind of log.
 
     Examples
     --------
@@ -161,6 +171,8 @@ def convert(
             f"The 'analysis_dir' parameter applies to run recordings; '{mcap_path}' is "
             f"{ {'campaign': 'a campaign directory', 'adapt': 'an adaptation log'}.get(kind, 'a design search log') }."
         )
+    if trials is not None and kind != "run":
+        raise ParameterError(f"The '--trials' option applies to run recordings; '{mcap_path}' is a {kind} log.")
     payload: Any
     if kind == "run":
         from logs.run import read_run
@@ -169,8 +181,11 @@ def convert(
 
         run = read_run(source)
         landscape = run_landscape(run, analysis_dir, compute=compute_landscape)
-        blueprint = run_blueprint(run_layout(run, landscape=landscape is not None))
+        layout = run_layout(run, landscape=landscape is not None, trials=trials)
+        blueprint = run_blueprint(layout)
         payload = (run, landscape)
+        if report is not None:
+            report.update(detailed=layout.detailed, trials=layout.trials)
     elif kind == "design":
         from design.search_log import read_search
         from bnanalysis.views.search_view import search_layout
@@ -208,7 +223,7 @@ def convert(
         if kind == "run":
             from bnanalysis.views.run_view import log_run
 
-            log_run(rec, payload[0], landscape=payload[1])
+            log_run(rec, payload[0], landscape=payload[1], trials=trials)
         elif kind == "design":
             from bnanalysis.views.search_view import log_search
 

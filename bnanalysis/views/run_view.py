@@ -68,11 +68,19 @@ __all__ = [
     "node_names",
     "log_run",
     "RASTER_TILE",
+    "DETAIL_FIRST",
+    "OVERVIEW",
+    "select_trials",
+    "detail_text",
 ]
 
 log = logging.getLogger(__name__)
 
 RASTER_TILE = 4096
+DETAIL_FIRST = 8
+"""Trials in full detail by default: the first this many, plus the best and the worst by error."""
+OVERVIEW = "/overview"
+"""The entity subtree of every trial at once (batched: one entity per kind, whatever the number of trials)."""
 """Most steps (image columns) per raster tile: wide images exceed what GPUs can texture."""
 WALL_EPS = 1e-9
 NAME_MARGIN = 0.07
@@ -141,6 +149,8 @@ class RunLayout:
         Vertical stretch of each trial's raster rows.
     landscape : bool
         Whether the landscape entities were logged.
+    detailed : tuple of int
+        The trials logged in full detail under ``/trial/<i>`` (every trial is in ``/overview``).
     """
 
     trials: tuple[int, ...]
@@ -148,6 +158,7 @@ class RunLayout:
     n_steps: dict[int, int]
     raster_scale: dict[int, float]
     landscape: bool
+    detailed: tuple[int, ...] = ()
 
 
 def raster_scale(n_steps: int, n_nodes: int) -> float:
@@ -161,20 +172,82 @@ def raster_scale(n_steps: int, n_nodes: int) -> float:
     return float(max(1.0, n_steps / (3.0 * max(n_nodes, 1))))
 
 
-def run_layout(run: Run, *, landscape: bool = False) -> RunLayout:
-    """What :func:`log_run` will log for ``run`` (trials, their lengths), without logging."""
+def _trial_errors(run: Run) -> dict[int, float]:
+    rows = _trial_rows(run.trials)
+    return {t: e for t, r in rows.items() if (e := _num(r.get("error"))) is not None}
+
+
+def select_trials(
+    trials: tuple[int, ...], errors: Mapping[int, float], requested: Any = None, *, first: int | None = None
+) -> tuple[int, ...]:
+    """The trials to log in full detail.
+
+    Parameters
+    ----------
+    trials : tuple of int
+        The recording's trials, in order.
+    errors : mapping of int to float
+        Each trial's error E (trials without one are never "best" or "worst").
+    requested : None, ``"all"`` or iterable of int
+        None: the first ``first`` trials (:data:`DETAIL_FIRST`) plus the best and the worst trial by error;
+        ``"all"``: every trial; else these trials (``--trials``).
+
+    Returns
+    -------
+    tuple of int, in the recording's order
+
+    Raises
+    ------
+    ParameterError
+        If a requested trial is not in the recording (the message names ``--trials``).
+
+    Examples
+    --------
+    >>> select_trials(tuple(range(20)), {i: 1 / (i + 1) for i in range(20)})
+    (0, 1, 2, 3, 4, 5, 6, 7, 19)
+    >>> select_trials((0, 1, 2), {}, [2, 0])
+    (0, 2)
+    """
+    first = DETAIL_FIRST if first is None else first
+    if requested is None:
+        chosen = set(trials[:first])
+        known = [t for t in trials if t in errors]
+        if known:
+            chosen |= {min(known, key=lambda t: (errors[t], t)), max(known, key=lambda t: (errors[t], -t))}
+    elif isinstance(requested, str) and requested == "all":
+        chosen = set(trials)
+    else:
+        want = [int(t) for t in requested]
+        have = set(trials)
+        missing = sorted({t for t in want if t not in have})
+        if missing:
+            span = f"{trials[0]}..{trials[-1]}" if trials and list(trials) == list(range(trials[0], trials[-1] + 1)) else ", ".join(map(str, trials))
+            raise ParameterError(
+                f"The '--trials' option names trial{'s' if len(missing) > 1 else ''} {', '.join(map(str, missing))}, "
+                f"but the recording holds {len(trials)} trial{'s' if len(trials) != 1 else ''} ({span or 'none'})."
+            )
+        chosen = set(want)
+    return tuple(t for t in trials if t in chosen)
+
+
+def run_layout(run: Run, *, landscape: bool = False, trials: Any = None) -> RunLayout:
+    """What :func:`log_run` will log for ``run`` (trials, their lengths, the detailed ones), without logging.
+
+    ``trials`` selects the detailed trials (see :func:`select_trials`).
+    """
     tr = run.table["trial"]
     if not len(tr):
         return RunLayout(trials=(), n_nodes=run.n_nodes, n_steps={}, raster_scale={}, landscape=landscape)
     b = [0, *(np.flatnonzero(tr[1:] != tr[:-1]) + 1).tolist(), len(tr)]
-    trials = tuple(int(tr[a]) for a in b[:-1])
+    all_trials = tuple(int(tr[a]) for a in b[:-1])
     n_steps = {int(tr[a]): int(e - a) for a, e in zip(b[:-1], b[1:])}
     return RunLayout(
-        trials=trials,
+        trials=all_trials,
         n_nodes=run.n_nodes,
         n_steps=n_steps,
         raster_scale={t: raster_scale(n, run.n_nodes) for t, n in n_steps.items()},
         landscape=landscape,
+        detailed=select_trials(all_trials, _trial_errors(run), trials),
     )
 
 
@@ -548,7 +621,95 @@ def _log_events(rec: rr.RecordingStream, p: str, d: TrialData, dt: float, world:
     )
 
 
-def log_run(rec: rr.RecordingStream, run: Run, *, landscape: RunLandscape | None = None) -> RunLayout:
+def error_color(e: float | None) -> tuple[int, int, int]:
+    """A trail's colour in the overview: green for error 0, red for error 1, grey without an error.
+
+    Examples
+    --------
+    >>> error_color(0.0), error_color(1.0), error_color(None)
+    ((40, 220, 80), (240, 40, 80), (120, 120, 120))
+    """
+    if e is None:
+        return (120, 120, 120)
+    f = min(max(float(e), 0.0), 1.0)
+    return (int(round(40 + 200 * f)), int(round(220 - 180 * f)), 80)
+
+
+def detail_text(layout: RunLayout, errors: Mapping[int, float], requested: Any = None) -> str:
+    """The overview's text document: which trials have a detailed tab, and every trial's error."""
+    det = set(layout.detailed)
+    why = "chosen with --trials" if requested not in (None, "all") else ("every trial (--all-trials)" if requested == "all" else
+                                                                          f"the first {DETAIL_FIRST} trials and the best and the worst by error")
+    lines = [
+        f"# {len(layout.trials)} trials, {len(layout.detailed)} in detail",
+        "",
+        f"Detailed tabs (arena, BN raster, time series, events{', landscape' if layout.landscape else ''}): "
+        f"trials {', '.join(map(str, layout.detailed)) or 'none'} ({why}).",
+        "Every trial's trail, robot and running error are in the overview; "
+        "`bnrobot view --trials I [I ...]` or `--all-trials` chooses the detailed trials.",
+        "",
+        "| trial | steps | error E | detailed |",
+        "|---:|---:|---:|:---:|",
+    ]
+    for t in layout.trials:
+        e = errors.get(t)
+        lines.append(f"| {t} | {layout.n_steps[t]} | {'' if e is None else f'{e:.4f}'} | {'yes' if t in det else ''} |")
+    return "\n".join(lines) + "\n"
+
+
+def _log_overview(rec: rr.RecordingStream, trials: list[TrialData], dt: float, world: Any, text: str) -> None:
+    """Every trial at once, in a few batched calls (see the module docstring, ``/overview``)."""
+    import rerun as rr
+
+    p = OVERVIEW
+    _log_arena(rec, p, world)
+    rec.log(f"{p}/trials", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
+    if not trials:
+        return
+    strips = [np.vstack([d.pos, d.final_pos[None, :]]) if d.final_pos is not None else d.pos for d in trials]
+    rec.log(
+        f"{p}/world/trails",
+        rr.LineStrips2D(
+            strips,
+            colors=[error_color(d.error) for d in trials],
+            radii=[-1.0],
+            labels=[f"trial {d.trial}" + ("" if d.error is None else f": E = {d.error:.3f}") for d in trials],
+            show_labels=False,
+        ),
+        static=True,
+    )
+    # the robots of all trials, one row per step (the trials that have that step, in trial order)
+    steps = np.concatenate([d.steps for d in trials])
+    order = np.argsort(steps, kind="stable")
+    pos = np.concatenate([d.pos for d in trials])[order]
+    colors = np.concatenate([palette.PHASE_COLORS[d.phase % 2] for d in trials])[order]
+    uniq, lengths = np.unique(steps[order], return_counts=True)
+    rec.log(f"{p}/world/robots", rr.Points2D.from_fields(radii=[world.body_radius]), static=True)
+    rec.send_columns(
+        f"{p}/world/robots", indexes=step_indexes(uniq, dt),
+        columns=rr.Points2D.columns(positions=pos, colors=colors).partition(lengths.astype(np.int64)),
+    )
+    # every trial's running error: one batch of scalars per step (one series per trial)
+    have = [d for d in trials if d.running_error is not None]
+    if have and all(np.array_equal(d.steps, have[0].steps) for d in have):
+        rec.log(
+            f"{p}/score/running_error",
+            rr.SeriesLines(names=[f"trial {d.trial}" for d in have], colors=[error_color(d.error) for d in have], widths=[1.0]),
+            static=True,
+        )
+        vals = np.stack([d.running_error for d in have], axis=1)  # (T, n_trials)
+        rec.send_columns(
+            f"{p}/score/running_error", indexes=step_indexes(have[0].steps, dt),
+            columns=rr.Scalars.columns(scalars=vals.reshape(-1)).partition(np.full(len(vals), len(have), np.int64)),
+        )
+    else:  # trials of different lengths: one series each
+        for d in have:
+            ent = f"{p}/score/running_error/{d.trial}"
+            _series_style(rec, ent, f"trial {d.trial}", error_color(d.error))
+            _scalars(rec, ent, step_indexes(d.steps, dt), d.running_error)
+
+
+def log_run(rec: rr.RecordingStream, run: Run, *, landscape: RunLandscape | None = None, trials: Any = None) -> RunLayout:
     """Log a run recording to ``rec`` (see the module docstring for the entities).
 
     Parameters
@@ -558,34 +719,41 @@ def log_run(rec: rr.RecordingStream, run: Run, *, landscape: RunLandscape | None
         From :func:`logs.run.read_run`.
     landscape : RunLandscape, optional
         The run mapped onto its attractor landscape (:func:`bnanalysis.views.landscape_data.run_landscape`).
+    trials : None, ``"all"`` or iterable of int
+        The trials logged in full detail (see :func:`select_trials`); every trial is in the overview.
 
     Returns
     -------
     RunLayout
     """
     world = _world(run.meta)
-    roles = node_roles(run)
+    layout = run_layout(run, landscape=landscape is not None, trials=trials)
+    detailed = set(layout.detailed)
+    roles = node_roles(run) if detailed else {}
     names = node_names(run)
-    trials = trial_data(run)
+    data = trial_data(run)
+    errors = _trial_errors(run)
+    _log_overview(rec, data, run.dt, world, detail_text(layout, errors, trials))
     lay_graph = None
-    if landscape is not None:
+    if landscape is not None and detailed:
         from bnanalysis.views.landscape_view import graph_arrays, observed
 
         words, changes = observed(landscape.steps, run.table["trial"])
         lay_graph = graph_arrays(landscape.graph, landscape.coupling, words=words, changes=changes)
     offset = 0
-    for d in trials:
-        p = trial_path(d.trial)
-        idx = step_indexes(d.steps, run.dt)
-        _log_arena(rec, p, world)
-        _log_robot(rec, p, d, idx, world)
-        _log_raster(rec, p, d, idx, roles, names)
-        _log_series(rec, p, d, idx)
-        _log_events(rec, p, d, run.dt, world)
-        if landscape is not None and lay_graph is not None:
-            from bnanalysis.views.landscape_view import log_trial_landscape
+    for d in data:
+        if d.trial in detailed:
+            p = trial_path(d.trial)
+            idx = step_indexes(d.steps, run.dt)
+            _log_arena(rec, p, world)
+            _log_robot(rec, p, d, idx, world)
+            _log_raster(rec, p, d, idx, roles, names)
+            _log_series(rec, p, d, idx)
+            _log_events(rec, p, d, run.dt, world)
+            if landscape is not None and lay_graph is not None:
+                from bnanalysis.views.landscape_view import log_trial_landscape
 
-            part = landscape.steps.iloc[offset : offset + len(d.steps)]
-            log_trial_landscape(rec, p, d.steps, run.dt, part, lay_graph)
+                part = landscape.steps.iloc[offset : offset + len(d.steps)]
+                log_trial_landscape(rec, p, d.steps, run.dt, part, lay_graph)
         offset += len(d.steps)
-    return run_layout(run, landscape=landscape is not None)
+    return layout
