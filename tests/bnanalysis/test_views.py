@@ -35,7 +35,9 @@ from bnanalysis.views import (
 from bnanalysis.views import palette
 from bnanalysis.views.landscape_data import run_landscape
 from bnanalysis.views.landscape_view import CURRENT_RADIUS, node_id
-from bnanalysis.views.run_view import RASTER_TILE, raster_classes, raster_scale, trial_data, wall_contacts
+from bnanalysis.views.run_view import (
+    RASTER_TILE, error_color, raster_classes, raster_scale, running_error, select_trials, trial_data, wall_contacts,
+)
 
 N_TRIALS, T = 3, 200
 PER_STEP = (
@@ -209,9 +211,82 @@ def test_blueprint_views(converted):
             assert (cls, origin) in views, (cls, origin)
     arena = next(v for v in converted.views if v["origin"] == "/trial/0" and v["class_identifier"] == "2D")
     assert arena["contents"] == ["/trial/0/world/**"]
-    overview = next(v for v in converted.views if v["name"] == "all trials: trails")
-    assert [f"/trial/{i}/world/trail" for i in range(N_TRIALS)] == [c for c in overview["contents"] if c.endswith("trail")]
+    overview = next(v for v in converted.views if v["name"] == f"all {N_TRIALS} trials: trails and robots")
+    assert overview["origin"] == "/overview" and overview["contents"] == ["/overview/world/**"]
+    assert {(v["class_identifier"], v["origin"]) for v in converted.views} >= {("TimeSeries", "/overview/score"), ("TextDocument", "/overview/trials")}
     assert "log_time" not in converted.blueprint_columns
+
+
+# ----------------------------------------------------------------------------- every trial at once
+def test_overview_values_equal_the_recording(converted, recording):
+    """The overview's batched entities hold every trial: one strip per trial, all robots per step, all running errors."""
+    run = read_run(recording)
+    data = trial_data(run)
+    strips = converted.column("/overview/world/trails", "LineStrips2D:strips", timeline=None)
+    np.testing.assert_allclose(strips, np.concatenate([np.vstack([d.pos, d.final_pos]) for d in data]), atol=1e-6)
+    labels = converted.column("/overview/world/trails", "LineStrips2D:labels", timeline=None)
+    assert labels == [f"trial {d.trial}: E = {d.error:.3f}" for d in data]
+    colors = converted.column("/overview/world/trails", "LineStrips2D:colors", timeline=None)
+    assert colors.tolist() == [int.from_bytes(bytes([*error_color(d.error), 255]), "big") for d in data]
+    # robots: one row per step, the trials in order within a row
+    assert converted.n_rows("/overview/world/robots") == T and converted.times("/overview/world/robots").tolist() == list(range(1, T + 1))
+    pos = converted.column("/overview/world/robots", "Points2D:positions").reshape(T, N_TRIALS, 2)
+    for k, d in enumerate(data):
+        np.testing.assert_allclose(pos[:, k], d.pos, atol=1e-6)
+    # running errors: one row per step with one scalar per trial, ending at each trial's E
+    assert converted.n_rows("/overview/score/running_error") == T
+    err = converted.column("/overview/score/running_error", "Scalars:scalars").reshape(T, N_TRIALS)
+    for k, d in enumerate(data):
+        np.testing.assert_array_equal(err[:, k], running_error(d.steps, d.score, d.claps, 0.5))
+        assert err[-1, k] == pytest.approx(d.error, abs=1e-12)
+        np.testing.assert_array_equal(err[:, k], converted.column(f"/trial/{d.trial}/score/running_error", "Scalars:scalars"))
+    text = converted.column("/overview/trials", "TextDocument:text", timeline=None)[0]
+    assert f"trials {', '.join(str(i) for i in range(N_TRIALS))} (the first 8 trials and the best and the worst by error)" in text
+    for d in data:
+        assert f"| {d.trial} | {T} | {d.error:.4f} | yes |" in text
+
+
+def test_select_trials_default_and_requested():
+    trials = tuple(range(12))
+    errors = {i: 0.5 for i in trials} | {10: 0.1, 3: 0.9}
+    assert select_trials(trials, errors) == (*range(8), 10)  # 3 (worst) is among the first 8
+    assert select_trials(trials, errors | {11: 0.95}) == (*range(8), 10, 11)
+    assert select_trials(trials, {}) == tuple(range(8))
+    assert select_trials(trials, errors, "all") == trials
+    assert select_trials(trials, errors, [11, 2, 2]) == (2, 11)
+    with pytest.raises(ParameterError, match=r"^The '--trials' option names trials 12, 40, but the recording holds 12 trials \(0\.\.11\)\.$"):
+        select_trials(trials, errors, [40, 1, 12])
+
+
+def test_selected_trials_only_are_detailed(recording, tmp_path):
+    report: dict = {}
+    rrd = read_rrd(convert(recording, tmp_path / "one.rrd", trials=[1], compute_landscape=False, report=report))
+    assert report == {"detailed": (1,), "trials": tuple(range(N_TRIALS))}
+    assert {e.split("/")[2] for e in rrd.entities if e.startswith("/trial/")} == {"1"}
+    assert rrd.n_rows("/trial/1/sensors/sector") == T
+    assert {v["origin"] for v in rrd.views if v["origin"].startswith("/trial")} == {"/trial/1", "/trial/1/bn", "/trial/1/sensors",
+                                                                                  "/trial/1/wheels", "/trial/1/score", "/trial/1/events"}
+    # the overview still has every trial
+    assert rrd.column("/overview/world/robots", "Points2D:positions").shape == (N_TRIALS * T, 2)
+    assert "Detailed tabs (arena, BN raster, time series, events): trials 1 (chosen with --trials)." in \
+        rrd.column("/overview/trials", "TextDocument:text", timeline=None)[0]
+    with pytest.raises(ParameterError, match=r"'--trials' option names trial 3, but the recording holds 3 trials \(0\.\.2\)"):
+        convert(recording, tmp_path / "bad.rrd", trials=[3])
+    assert not (tmp_path / "bad.rrd").exists()
+
+
+def test_view_command_trials(recording, tmp_path, capsys):
+    from bnanalysis.cli import main
+
+    out = tmp_path / "sel.rrd"
+    assert main(["view", str(recording), "--out", str(out), "--trials", "2", "0"]) == 0
+    assert f"{N_TRIALS} trials in the overview; detailed tabs for trials 0, 2 (choose with --trials I [I ...] or --all-trials)" in capsys.readouterr().out
+    assert main(["view", str(recording), "--out", str(out), "--force", "--all-trials"]) == 0
+    assert "detailed tabs for trials 0, 1, 2\n" in capsys.readouterr().out
+    assert main(["view", str(recording), "--out", str(tmp_path / "x.rrd"), "--trials", "5"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["bnrobot view: error: The '--trials' option names trial 5, but the recording holds 3 trials (0..2)."]
+    assert not (tmp_path / "x.rrd").exists()
 
 
 def test_same_input_same_data(recording, converted, tmp_path):
@@ -454,6 +529,14 @@ def test_100_trials_of_1000_steps_convert(tmp_path):
     """The bench's 100 x 1k case converts completely (its time is reported by 'bnrobot bench' only)."""
     task = TaskConfig(steps=1000)
     path, _ = record_run(_net(), make_trials(100, task, 20, 0), tmp_path / "big.mcap", task=task)
-    convert(path, tmp_path / "big.rrd")
+    report: dict = {}
+    convert(path, tmp_path / "big.rrd", report=report)
     rrd = read_rrd(tmp_path / "big.rrd")
-    assert rrd.n_rows("/trial/99/sensors/sector") == 1000
+    errors = {int(t): float(e) for t, e in zip(read_run(path).trials["trial"], read_run(path).trials["error"])}
+    best, worst = min(errors, key=lambda t: (errors[t], t)), max(errors, key=lambda t: (errors[t], -t))
+    assert report["detailed"] == tuple(sorted({*range(8), best, worst}))
+    assert {int(e.split("/")[2]) for e in rrd.entities if e.startswith("/trial/")} == set(report["detailed"])
+    assert rrd.n_rows(f"/trial/{worst}/sensors/sector") == 1000
+    assert rrd.n_rows("/overview/world/robots") == 1000
+    assert rrd.column("/overview/world/robots", "Points2D:positions").shape == (100_000, 2)
+    assert rrd.column("/overview/score/running_error", "Scalars:scalars").shape == (100_000,)
