@@ -97,7 +97,11 @@ SIZES = {
 
 
 def bench_view(cases=((1, 100_000), (100, 1000)), *, repeat: int = 3, tmpdir=None) -> dict:
-    """Whole-process ``bnrobot view`` of recordings of ``trials x steps`` (target: 100 x 1000 in <= 5 s)."""
+    """Whole-process ``bnrobot view`` of recordings of ``trials x steps`` (target: 100 x 1000 in <= 5 s).
+
+    With more than one trial the same recording is also viewed with ``--all-trials`` (every trial in
+    full detail, what ``view`` did before the batched overview), once, in the same run.
+    """
     from bnanalysis.startup import _bnrobot, _env, whole_process
     from design.config import paper_clap_range
     from sim import Coupling, TaskConfig, make_trials, random_network
@@ -112,7 +116,11 @@ def bench_view(cases=((1, 100_000), (100, 1000)), *, repeat: int = 3, tmpdir=Non
             path, _ = record_run(net, make_trials(trials, task, 20, 0), Path(tmp) / f"v{trials}x{steps}.mcap", task=task)
             cmd = _bnrobot("view", str(path), "--force", "-q", "--out", str(Path(tmp) / "v.rrd"))
             got = whole_process(cmd, repeat=repeat, env=_env())
-            out[f"{trials}x{steps}"] = {"trials": trials, "steps": steps, "seconds": got["seconds"], "target_s": 5.0 if trials * steps >= 100_000 else None}
+            row = {"trials": trials, "steps": steps, "seconds": got["seconds"], "target_s": 5.0 if trials * steps >= 100_000 else None}
+            if trials > 1:  # the same recording with every trial in full detail (as before the overview), in the same run
+                full = whole_process(cmd + ["--all-trials"], repeat=1, env=_env())
+                row |= {"all_trials_seconds": full["seconds"], "all_trials_over_default": full["seconds"] / max(got["seconds"], 1e-9)}
+            out[f"{trials}x{steps}"] = row
     return out
 
 
@@ -171,7 +179,8 @@ def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo
     results["view"] = v
     for name, row in v.items():
         echo(f"  bnrobot view, {row['trials']} x {row['steps']} steps, whole process {row['seconds']:8.2f} s"
-             + (f"   (target <= {row['target_s']:.0f} s)" if row["target_s"] else ""))
+             + (f"   (target <= {row['target_s']:.0f} s)" if row["target_s"] else "")
+             + (f"; --all-trials {row['all_trials_seconds']:.2f} s = {row['all_trials_over_default']:.1f} x" if "all_trials_seconds" in row else ""))
     from bnanalysis.startup import bench_startup
 
     st = bench_startup(repeat=S["startup_repeat"], cold=S["cold"], nodes=S["startup_nodes"])

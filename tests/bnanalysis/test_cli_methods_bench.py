@@ -38,6 +38,8 @@ def test_bench_runs_every_path_at_tiny_sizes(tmp_path, capsys):
         assert key in r, key
     assert r["runners"]["kernel_steps_per_s"] > 0 and r["design"]["iterations"] == 30
     assert list(r["view"]) == ["2x50"] and r["view"]["2x50"]["seconds"] > 0
+    v = r["view"]["2x50"]
+    assert v["all_trials_over_default"] == pytest.approx(v["all_trials_seconds"] / v["seconds"])
     rows = r["startup"]["rows"]
     assert set(rows) == {"help", "record", "analyze"}
     for name in ("help", "record"):
