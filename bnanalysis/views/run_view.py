@@ -1,6 +1,14 @@
-"""A recorded run in rerun: per trial the arena, the robot, the BN state raster, time series and events.
+"""A recorded run in rerun: every trial in a batched overview, and a few trials in full detail.
 
-Entities, one subtree per trial ``/trial/<i>`` (``i`` = the recording's trial index):
+``/overview`` holds every trial at once, a few entities whatever the number of trials (static but for
+``robots`` and ``running_error``): ``world`` and ``world/arena/...`` (as below), ``world/trails``
+(LineStrips2D, one strip per trial: its poses and final pose, coloured by error), ``world/robots``
+(Points2D, one row per step with every trial's pose at that step, one ``send_columns`` partitioned per
+step), ``score/running_error`` (Scalars, one row per step with one scalar per trial) and ``trials``
+(TextDocument: which trials are detailed, every trial's error).
+
+The detailed trials (:func:`select_trials`: by default the first :data:`DETAIL_FIRST` and the best and
+the worst by error) get one subtree each, ``/trial/<i>`` (``i`` = the recording's trial index):
 
 =============================  ===============  ==============================================================
 entity                         archetype        what (timelines ``step`` and ``time``; *static* = no time)
@@ -29,7 +37,7 @@ entity                         archetype        what (timelines ``step`` and ``t
 perturbation``, ``events/wall``                 wall contact (the pose at a clamp bound)
 =============================  ===============  ==============================================================
 
-With a landscape (:mod:`bnanalysis.views.landscape_view`) each trial also gets ``landscape/...``
+With a landscape (:mod:`bnanalysis.views.landscape_view`) each detailed trial also gets ``landscape/...``
 and ``events/attractor``.  Every per-step entity has exactly one row per logged step.
 """
 
