@@ -475,6 +475,20 @@ def _ones(n: int) -> np.ndarray:
     return np.ones(n, dtype=np.int64)
 
 
+def _strips(seg: np.ndarray) -> Any:
+    """Strips of equal length, shape (n, k, 2), as rerun's LineStrip2D Arrow array, built without a Python
+    loop over the strips (rerun's own conversion walks them one by one: 0.2 s per 100,000)."""
+    import pyarrow as pa
+    import rerun as rr
+
+    dtype = rr.components.LineStrip2DBatch._ARROW_DATATYPE
+    n, k = seg.shape[:2]
+    offsets = pa.array(np.arange(0, n * k + 1, k, dtype=np.int32))
+    flat = pa.array(np.ascontiguousarray(seg, dtype=np.float32).reshape(-1))
+    inner = pa.FixedSizeListArray.from_arrays(flat, type=dtype.value_type)
+    return pa.ListArray.from_arrays(offsets, inner, type=dtype)
+
+
 def _series_style(rec: rr.RecordingStream, entity: str, name: str, color: tuple[int, int, int], *, points: bool = False) -> None:
     import rerun as rr
 
@@ -541,7 +555,7 @@ def _log_robot(rec: rr.RecordingStream, p: str, d: TrialData, idx: list[Any], wo
     end[-1] = d.final_pos if d.final_pos is not None else d.pos[-1]
     seg = np.stack([d.pos, end], axis=1)
     rec.log(f"{p}/world/trail", rr.LineStrips2D.from_fields(radii=[-1.5]), static=True)
-    rec.send_columns(f"{p}/world/trail", indexes=idx, columns=rr.LineStrips2D.columns(strips=seg, colors=colors).partition(ones))
+    rec.send_columns(f"{p}/world/trail", indexes=idx, columns=rr.LineStrips2D.columns(strips=_strips(seg), colors=colors).partition(ones))
 
 
 def _log_raster(
@@ -588,7 +602,7 @@ def _log_raster(
     x = np.arange(T, dtype=np.float64) + 0.5
     strips = np.stack([np.stack([x, np.full(T, -0.5)], axis=1), np.stack([x, np.full(T, N + 0.5)], axis=1)], axis=1)
     rec.log(f"{p}/bn/raster/cursor", rr.LineStrips2D.from_fields(colors=[palette.CURSOR], radii=[-1.5]), static=True)
-    rec.send_columns(f"{p}/bn/raster/cursor", indexes=idx, columns=rr.LineStrips2D.columns(strips=strips).partition(_ones(T)))
+    rec.send_columns(f"{p}/bn/raster/cursor", indexes=idx, columns=rr.LineStrips2D.columns(strips=_strips(strips)).partition(_ones(T)))
 
 
 def _log_series(rec: rr.RecordingStream, p: str, d: TrialData, idx: list[Any]) -> None:
