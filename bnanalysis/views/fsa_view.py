@@ -1,7 +1,7 @@
 """A recorded run beside its network's minimal Mealy machine, the current machine state highlighted over time.
 
 :func:`fsa_view` writes one ``.rrd`` with the run as :func:`bnanalysis.views.run_view.log_run`
-logs it, plus, per trial ``/trial/<i>/fsa``:
+logs it (every trial in ``/overview``, the first :data:`MAX_TABS` in detail), plus, per trial ``/trial/<i>/fsa``:
 
 * ``fsa/graph`` (GraphNodes, GraphEdges) -- the machine's states (labelled ``q1: pivot left``) and
   its transitions (one edge per pair of states); the state the machine is in after each step is
@@ -143,7 +143,7 @@ def fsa_view(run_path: str | os.PathLike[str], machine: MealyMachine, out_rrd: s
     try:
         save_stream(rec, tmp, fsa_blueprint(trials))
         rec.send_recording_name(Path(run_path).name + " + machine")
-        log_run(rec, run)
+        log_run(rec, run, trials=trials[:MAX_TABS])  # the tabbed trials in detail, every trial in /overview
         for k, t in enumerate(trials):
             st = steps[steps["trial"] == t]["step"].to_numpy()
             log_machine(rec, trial_path(t), machine, st, run.dt, words[k])

@@ -246,6 +246,7 @@ def test_fsa_command_on_a_network_and_a_recording(tmp_path, capsys):
     assert len(state) == 60 and set(np.asarray(state).ravel().tolist()) == {0.0, 1.0}  # the clap moves q0 -> q1
     events = r.column("/trial/0/fsa/events", "TextLog:text")
     assert len(events) == 1 and "-> q1" in str(events[0])
+    assert r.n_rows("/trial/1/world/robot") == 60 and r.n_rows("/overview/world/robots") == 60  # the run beside the machine
     assert main(["fsa", str(tmp_path / "nope.json")]) == 2
 
 
