@@ -172,7 +172,8 @@ def convert(
             f"{ {'campaign': 'a campaign directory', 'adapt': 'an adaptation log'}.get(kind, 'a design search log') }."
         )
     if trials is not None and kind != "run":
-        raise ParameterError(f"The '--trials' option applies to run recordings; '{mcap_path}' is a {kind} log.")
+        what = {"campaign": "a campaign directory", "adapt": "an adaptation log"}.get(kind, "a design search log")
+        raise ParameterError(f"The '--trials' option applies to run recordings; '{mcap_path}' is {what}.")
     payload: Any
     if kind == "run":
         from logs.run import read_run

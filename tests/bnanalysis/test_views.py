@@ -421,6 +421,12 @@ def test_design_search(design_dir, tmp_path):
         convert(log, tmp_path / "x.rrd", analysis_dir=tmp_path)
 
 
+def test_trials_only_for_runs(design_dir, tmp_path):
+    with pytest.raises(ParameterError, match=r"^The '--trials' option applies to run recordings; '.*campaign' is a campaign directory\.$"):
+        convert(design_dir / "campaign", tmp_path / "c.rrd", trials=[0])
+    assert not (tmp_path / "c.rrd").exists()
+
+
 def test_campaign(design_dir, tmp_path):
     camp = design_dir / "campaign"
     pd.DataFrame({"run": [0, 1], "test_median": [0.41, 0.12]}).to_csv(camp / "runs.csv", index=False)
