@@ -167,8 +167,14 @@ def test_view_of_a_truncated_recording(tmp_path, interrupted, capsys):
     assert main(["view", str(interrupted), "--out", str(out)]) == 0
     cap = capsys.readouterr()
     assert cap.err.count("warning") == 1 and "truncated" in cap.err
+    assert "16 trials in the overview" in cap.out
     rrd = read_rrd(out)
-    assert rrd.n_rows("/trial/15/sensors/sector") == 100
+    assert rrd.n_rows("/overview/world/robots") == 100
+    assert rrd.column("/overview/world/robots", "Points2D:positions").shape == (16 * 100, 2)  # every complete trial
+    assert main(["view", str(interrupted), "--out", str(out), "--force", "--trials", "15"]) == 0  # the last complete one
+    assert read_rrd(out).n_rows("/trial/15/sensors/sector") == 100
+    assert main(["view", str(interrupted), "--out", str(out), "--force", "--trials", "16"]) == 2
+    assert "bnrobot view: error: The '--trials' option names trial 16, but the recording holds 16 trials (0..15)." in capsys.readouterr().err
 
 
 # ----------------------------------------------------------------------------- analyze
