@@ -21,6 +21,7 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
+from logs.errors import ParameterError
 from sim.coupling import Coupling
 from sim.network import BooleanNetwork
 from sim.scoring import errors_from_sums
@@ -34,11 +35,12 @@ __all__ = ["simulate", "evaluate", "Evaluation", "KernelNetwork", "kernel_networ
 from sim import primitives as pr
 from sim.kernel_types import BOUND_MARGIN, Evaluation, KernelNetwork, Options, Record, entry_point, interruptible, kernel_network  # noqa: F401 (re-exported)
 from sim.primitives import FULL as _FULL, pivot_table  # noqa: F401 (re-exported)
+from sim.update_kernel import draws_record, scheme_update
 
 
 
 @numba.njit(cache=True, nogil=True)
-def _run(net, W, tr, P, rec, opt, T):  # pragma: no cover - compiled
+def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
     regs, kdeg, tabs, free = net
     sel = opt.sel
     n = sel.size
@@ -51,6 +53,7 @@ def _run(net, W, tr, P, rec, opt, T):  # pragma: no cover - compiled
     mt = np.zeros(1 << K, dtype=np.uint64)
     words = np.zeros(N, dtype=np.uint64)
     new = np.zeros(N, dtype=np.uint64)
+    pm = np.zeros(N, dtype=np.uint64)  # scratch of the update schemes (sim.update_kernel)
     lwords = np.zeros(4, dtype=np.uint64)
     cv = pr.code_values(W.code)
     # the lanes' state, structure of arrays
@@ -135,12 +138,15 @@ def _run(net, W, tr, P, rec, opt, T):  # pragma: no cover - compiled
                     rec.pose[g, t - 1, 4] = sn[j]
                     rec.sector[g, t - 1] = secs[j]
                     rec.sound[g, t - 1] = (snd >> np.uint64(j)) & one
-            # 2. synchronous update of the free nodes from the clamped state
-            pr.update(words, new, regs, kdeg, masks, free, buf)
-            if opt.track:
-                pr.track_reads(words, regs, kdeg, free, valid, mt, acc)
-            for i in range(N):
-                words[i] = new[i]
+            # 2. the update of the free nodes from the clamped state: synchronous (the paper), or the scheme's
+            if D is None:  # (numba prunes the branch not taken: one specialisation for None, one for a Draws record)
+                pr.update(words, new, regs, kdeg, masks, free, buf)
+                if opt.track:
+                    pr.track_reads(words, regs, kdeg, free, valid, mt, acc)
+                for i in range(N):
+                    words[i] = new[i]
+            else:
+                scheme_update(words, new, net, masks, buf, mt, pm, acc, opt.track, D, sel, c0, m, valid, t)
             # 3. outputs of the new state drive the wheels; 4. move and score
             pr.lane_wheels(words[W.left], words[W.right], m, lw, rw)
             if P.noisy:
@@ -192,6 +198,9 @@ def _call(
     record: bool, track: bool, bound: float | None, trials: np.ndarray | None = None, known_lb: float = 0.0,
 ):
     n, T, N = batch.n, batch.steps, kn.n
+    d = batch.draws
+    if d is not None and (d.order.size and d.order.shape[2] != N or d.flips.size and d.scheme.per_node and d.flips.shape[2] != N):
+        raise ParameterError(f"The batch's update draws are for {d.order.shape[2] or d.flips.shape[2]} nodes; the network has {N}.")
     shape = (n, T) if record else (0, 0)
     r_states = np.zeros((n, T, N) if record else (0, 0, 0), dtype=np.uint8)
     r_pose = np.zeros((n, T, 5) if record else (0, 0, 0))  # x, y, theta, cos theta, sin theta
@@ -200,7 +209,7 @@ def _call(
     reads = np.zeros((n, *kn.tables.shape) if track else (0, 0, 0), dtype=np.bool_)
     sel = np.arange(n, dtype=np.int64) if trials is None else np.asarray(trials, dtype=np.int64)
     sums, simulated, rejected = interruptible(
-        _run, pr.net_arrays(kn), pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world),
+        _run, pr.net_arrays(kn), pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world), None if d is None else draws_record(d),
         Record(record, r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final),
         Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), T,
     )
@@ -226,10 +235,6 @@ def simulate(
     task = task or TaskConfig()
     batch = specs if isinstance(specs, TrialBatch) else batch_of(specs, task.steps, world, task.alpha, net.n, update=update)
     kn = kernel_network(net, coupling)
-    if batch.draws is not None:  # asynchronous or noisy update: the per-trial kernel
-        from sim.update_kernel import simulate_batch
-
-        return simulate_batch(kn, batch, coupling, world)
     sums, _, _, _, rec = _call(kn, batch, coupling, world, record=True, track=False, bound=None)
     errors = errors_from_sums(sums, batch.coef)
     r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final = rec
@@ -266,12 +271,8 @@ def evaluate(
         With ``bound`` and ``trials``: the sum of the errors of the trials not simulated, so the
         bound covers the whole batch.
 
-    A batch with update draws (``batch.draws``, see :mod:`sim.update`) runs in :mod:`sim.update_kernel`.
+    A batch with update draws (``batch.draws``, see :mod:`sim.update`) is updated by :func:`sim.update_kernel.scheme_update`.
     """
-    if batch.draws is not None:
-        from sim.update_kernel import evaluate_batch
-
-        return evaluate_batch(kn, batch, coupling, world, track_reads=track_reads, bound=bound, trials=trials, known_lb=known_lb)
     sums, simulated, rejected, reads, _ = _call(
         kn, batch, coupling, world, record=False, track=track_reads, bound=bound, trials=trials, known_lb=known_lb
     )

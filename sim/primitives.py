@@ -33,7 +33,7 @@ from sim import world as _world
 
 __all__ = [
     "FULL", "Physics", "Wiring", "Trials", "Net", "physics", "wiring", "trial_arrays", "net_arrays", "pivot_table",
-    "drive", "sense_light", "advance_phase", "score", "update", "track_reads", "flush_reads",
+    "drive", "sense_light", "advance_phase", "score", "tree3", "node_value", "all_k3", "update", "track_node", "track_reads", "flush_reads",
     "lanes", "lane_sectors", "code_values", "light_words", "lane_bits", "lane_word", "popcount", "lane_wheels", "lane_moves",
     "wheel_speeds", "table_masks",
 ]
@@ -147,13 +147,61 @@ def wheel_speeds(lft, rgt, P, wfac, g, t):  # pragma: no cover - compiled
 
 
 # --------------------------------------------------------------------------- bit-sliced network
+@numba.njit(cache=True, nogil=True)
+def node_value_tree(words, regs, k, masks, i, buf):  # pragma: no cover - compiled
+    """:func:`node_value` for any in-degree ``k`` (a call, not inlined: inlining this loop beside the
+    unrolled K = 3 tree made the update loops 3-4 x slower)."""
+    size = 1 << k
+    for r in range(size):
+        buf[r] = masks[i, r]
+    for jj in range(k - 1, -1, -1):
+        x = words[regs[i, jj]]
+        nx = ~x
+        size >>= 1
+        for r in range(size):
+            buf[r] = (x & buf[2 * r + 1]) | (nx & buf[2 * r])
+    return buf[0]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def tree3(words, regs, masks, i):  # pragma: no cover - compiled
+    """:func:`node_value` of a node of in-degree 3 (the paper's K): the multiplexer tree unrolled."""
+    x2 = words[regs[i, 2]]
+    x1 = words[regs[i, 1]]
+    x0 = words[regs[i, 0]]
+    m01 = (x2 & masks[i, 1]) | (~x2 & masks[i, 0])
+    m23 = (x2 & masks[i, 3]) | (~x2 & masks[i, 2])
+    m45 = (x2 & masks[i, 5]) | (~x2 & masks[i, 4])
+    m67 = (x2 & masks[i, 7]) | (~x2 & masks[i, 6])
+    m03 = (x1 & m23) | (~x1 & m01)
+    m47 = (x1 & m67) | (~x1 & m45)
+    return (x0 & m47) | (~x0 & m03)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def node_value(words, regs, kdeg, masks, i, buf):  # pragma: no cover - compiled
+    """Node i's next value in every lane of bit-sliced ``words``: its truth table (``masks[i, r]``: 0 or
+    all ones) read through a multiplexer tree on its regulators, the last regulator (least significant
+    bit of the row) first.  ``buf``: scratch of length ``2**Kmax`` (for in-degrees other than 3)."""
+    k = kdeg[i]
+    if k != 3:
+        return node_value_tree(words, regs, k, masks, i, buf)
+    return tree3(words, regs, masks, i)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def all_k3(kdeg, free):  # pragma: no cover - compiled
+    """Whether every free node has in-degree 3 (then the update loops call :func:`tree3` alone: a loop
+    with only the unrolled tree in it runs 2-3 x faster than one that may also call the general tree)."""
+    for fi in range(free.size):
+        if kdeg[free[fi]] != 3:
+            return False
+    return True
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
 def update(words, new, regs, kdeg, masks, free, buf):  # pragma: no cover - compiled
-    """One synchronous update of bit-sliced ``words`` into ``new`` (inputs copied, free nodes updated).
-
-    Node i's value is its truth table (``masks[i, r]``: 0 or all ones) read through a multiplexer
-    tree on its regulators, the last regulator (least significant bit of the row) first.
-    """
+    """One synchronous update of bit-sliced ``words`` into ``new`` (inputs copied, free nodes updated: :func:`node_value`)."""
     for i in range(words.size):
         new[i] = words[i]
     for fi in range(free.size):
@@ -195,22 +243,27 @@ def table_masks(tabs):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
+def track_node(words, regs, kdeg, i, valid, mt, acc):  # pragma: no cover - compiled
+    """OR into ``acc[i, r]`` the lanes (of ``valid``) whose state ``words`` reads entry ``(i, r)`` of node ``i``."""
+    k = kdeg[i]
+    mt[0] = valid
+    size = 1
+    for jj in range(k):
+        x = words[regs[i, jj]]
+        for r in range(size - 1, -1, -1):
+            p = mt[r]
+            mt[2 * r + 1] = p & x
+            mt[2 * r] = p & ~x
+        size <<= 1
+    for r in range(size):
+        acc[i, r] |= mt[r]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
 def track_reads(words, regs, kdeg, free, valid, mt, acc):  # pragma: no cover - compiled
     """OR into ``acc[i, r]`` the lanes (of ``valid``) whose state ``words`` reads entry ``(i, r)`` this update."""
     for fi in range(free.size):
-        i = free[fi]
-        k = kdeg[i]
-        mt[0] = valid
-        size = 1
-        for jj in range(k):
-            x = words[regs[i, jj]]
-            for r in range(size - 1, -1, -1):
-                p = mt[r]
-                mt[2 * r + 1] = p & x
-                mt[2 * r] = p & ~x
-            size <<= 1
-        for r in range(size):
-            acc[i, r] |= mt[r]
+        track_node(words, regs, kdeg, free[fi], valid, mt, acc)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
