@@ -26,7 +26,8 @@ from __future__ import annotations
 import json
 import logging
 import os
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -106,6 +107,8 @@ class CampaignResult:
     summary: str
     reused: int = 0
     """Finished runs found in the directory and kept (not computed again) by this invocation."""
+    timing: dict | None = None
+    """This invocation's wall time against its runs' own times (:func:`run_campaign`; ``timing.json``)."""
 
 
 def _run_one(config_dict: dict, seed: int, run_dir: str, run_id: int, record: bool) -> dict:
@@ -252,13 +255,34 @@ def run_campaign(
     """
     if not isinstance(workers, int) or workers < 0:
         raise ParameterError(f"The 'workers' parameter must be a non-negative int; got {workers!r}.")
+    t0 = time.perf_counter()
     out, seeds, todo = prepare_campaign(config, out, runs=runs, seed=seed)
     jobs = [RunJob(out, i, seeds[i]) for i in todo]
     failed = execute_runs(config, jobs, workers=workers, scheduler=scheduler, record=record, dashboard=dashboard,
                           progress=(lambda job, res: progress(job.run, res)) if progress else None)
     result = summarise(out, runs, {run: msg for (_, run), msg in failed.items()})
     result.reused = runs - len(todo)
+    if todo:
+        result.timing = campaign_timing(result.runs, todo, time.perf_counter() - t0, workers if not scheduler else None)
+        atomic_write_text(out / "timing.json", json_dumps(result.timing, indent=1))
     return result
+
+
+def campaign_timing(runs_df: pd.DataFrame, computed: Sequence[int], wall: float, workers: int | None) -> dict:
+    """How well an invocation of :func:`run_campaign` used its workers: its wall time (cluster start, runs,
+    tables and figures) against the sum of the computed runs' own times (``total_seconds``) / workers.
+
+    ``wall_over_ideal`` is 1 for a perfect split with no fixed cost; it is None with an external scheduler
+    (the number of workers is not known here) or ``workers=0`` (in this process: the ratio is wall / sum).
+    """
+    done = runs_df[runs_df["run"].isin(list(computed))]
+    total = float(done["total_seconds"].sum())
+    lanes = 1 if workers == 0 else workers
+    return {
+        "wall_seconds": wall, "workers": workers, "runs_computed": int(len(done)), "sum_run_seconds": total,
+        "sum_search_seconds": float(done["seconds"].sum()),
+        "wall_over_ideal": None if lanes is None or total <= 0 else wall / (total / lanes),
+    }
 
 
 def _run_parts(run_dir: Path, res: dict) -> dict[str, dict[str, np.ndarray]]:
@@ -286,9 +310,10 @@ def _run_parts(run_dir: Path, res: dict) -> dict[str, dict[str, np.ndarray]]:
 
 RUN_COLUMNS = ["run", "seed", "train_mean", "train_median", "train_q1", "train_q3", "train_median_photo", "train_median_anti",
                "test_mean", "test_median", "test_q1", "test_q3", "test_median_photo", "test_median_anti",
-               "behaviour", "train_behaviour", "success", "good", "phototaxis_only", "phase1_end_error", "seconds", "saved_fraction"]
+               "behaviour", "train_behaviour", "success", "good", "phototaxis_only", "phase1_end_error", "seconds", "total_seconds", "saved_fraction"]
 """Columns of ``runs.csv``: errors and parts are medians (or means / quartiles) over a set's trials;
-``behaviour`` is from the test medians of the parts (training when there is no test set)."""
+``behaviour`` is from the test medians of the parts (training when there is no test set); ``seconds``:
+the search, ``total_seconds``: the whole run on its worker (sets, search, tests, recordings, files)."""
 
 
 def campaign_tables(out: str | os.PathLike, runs: int) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -324,6 +349,7 @@ def campaign_tables(out: str | os.PathLike, runs: int) -> tuple[pd.DataFrame, pd
         ends = res.get("phase_end_errors") or []
         row["phase1_end_error"] = ends[0] if len(ends) > 1 else np.nan
         row["seconds"] = res.get("seconds")
+        row["total_seconds"] = res.get("total_seconds", np.nan)  # absent from runs of older versions
         row["saved_fraction"] = res.get("saved_fraction")
         rows.append(row)
         for which in ("train", "test"):

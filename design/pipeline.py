@@ -58,6 +58,7 @@ def design_run(
     """Design one network and write everything to ``out``; returns the content of ``result.json``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
     sets = design_sets(config)
     recorder = SearchRecorder(out / "design.mcap", overwrite=True)
     t0 = time.perf_counter()
@@ -99,6 +100,7 @@ def design_run(
         "iterations": int(res.history.size),
         "accepted": int(res.history["accepted"].sum()),
         "seconds": elapsed,
+        "total_seconds": time.perf_counter() - t_start,  # the whole run: sets, search, tests, recordings, files
         "steps_simulated": int(res.steps_simulated),
         "steps_full": int(res.steps_full),
         "saved_fraction": float(res.saved_fraction),
