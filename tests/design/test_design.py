@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 
 import numpy as np
 import pandas as pd
@@ -211,6 +212,13 @@ def test_campaign_resume_and_tables(tmp_path):
     r2 = run_campaign(cfg, tmp_path, runs=3, seed=5, workers=0, record=False, progress=lambda i, r: seen.append(i))
     assert seen == [1]
     pd.testing.assert_frame_equal(r1.trials, r2.trials)
+    # timing.json: this invocation computed run 1 only; a run's whole time holds its search
+    t = json.loads((tmp_path / "timing.json").read_text())
+    assert t == r2.timing and t["runs_computed"] == 1 and t["workers"] == 0
+    one = r2.runs[r2.runs["run"] == 1].iloc[0]
+    assert t["sum_run_seconds"] == one["total_seconds"] >= one["seconds"] == t["sum_search_seconds"] > 0
+    assert t["wall_seconds"] >= t["sum_run_seconds"] and t["wall_over_ideal"] == t["wall_seconds"] / t["sum_run_seconds"]
+    assert (r1.runs["total_seconds"] >= r1.runs["seconds"]).all()
     assert pd.read_csv(tmp_path / "runs.csv")["run"].tolist() == [0, 1, 2]
     assert (tmp_path / "figure4_training.png").stat().st_size > 1000 and (tmp_path / "figure4_testing.png").is_file()
     assert "successful" in r2.summary and "[paper: 4/30, Fisher p = " in r2.summary
