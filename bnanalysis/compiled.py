@@ -11,6 +11,8 @@ each kernel compiles one specialisation, cached once for every command.
 
 from __future__ import annotations
 
+import sim  # noqa: F401 (first: sim.numba_cache points numba's cache at this version's directory)
+
 import numba as nb
 import numpy as np
 

@@ -15,6 +15,10 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from sim import numba_cache as _numba_cache
+
+_numba_cache.configure()  # before any kernel module is imported: one numba cache per version of the kernels' sources
+
 _EXPORTS = {
     "sim.coupling": ["LIGHT_CODES", "Coupling", "light_code_table"],
     "sim.env": ["EpuckEnv"],
