@@ -305,9 +305,8 @@ def _resim(node, row, net, is_input, W, tr, P, R, S, use_bound, bound_total):  #
                 j, bit = _lowest_lane(a)
                 a ^= bit
                 sec = pr.sense_light(xs[j], ys[j], cs[j], sn[j], P, tr.sector_offset, j, t)
-                v = cv[sec]
                 for b in range(4):
-                    if (v >> np.uint64(b)) & one:
+                    if (cv[b] >> np.uint64(sec)) & one:
                         lwords[b] |= bit
         else:
             pr.lane_sectors(xs, ys, cs, sn, n, P, secs)
@@ -638,9 +637,8 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
                 j, bit = _lowest_lane(a)
                 a ^= bit
                 sec = pr.sense_light(xs[j], ys[j], cs[j], sn[j], P, tr.sector_offset, trial[j], t)
-                v = cv[sec]
                 for b in range(4):
-                    if (v >> np.uint64(b)) & one:
+                    if (cv[b] >> np.uint64(sec)) & one:
                         lwords[b] |= bit
         else:
             pr.lane_sectors(xs, ys, cs, sn, GN, P, secs)

@@ -302,11 +302,11 @@ def lane_sectors(xs, ys, cs, sn, m, P, secs):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, nogil=True)
 def code_values(code):  # pragma: no cover - compiled
-    """The code of each sector as one integer (bit ``b`` = ``code[k, b]``), shape (9,), uint64."""
-    cv = np.zeros(code.shape[0], dtype=np.uint64)
+    """The sectors whose code has bit ``b`` set, as one 9-bit integer per bit: bit ``k`` of entry ``b`` is ``code[k, b]``, shape (4,), uint64."""
+    cv = np.zeros(4, dtype=np.uint64)
     for k in range(code.shape[0]):
         for b in range(4):
-            cv[k] |= np.uint64(code[k, b]) << np.uint64(b)
+            cv[b] |= np.uint64(code[k, b]) << np.uint64(k)
     return cv
 
 
@@ -314,20 +314,24 @@ def code_values(code):  # pragma: no cover - compiled
 def light_words(secs, m, cv, out):  # pragma: no cover - compiled
     """``out[b]`` = the word whose lane ``j < m`` is bit ``b`` of the code of sector ``secs[j]`` (lanes >= m: 0).
 
-    ``cv``: :func:`code_values` of the code table.
+    ``cv``: :func:`code_values` of the code table (shifts rather than a table look-up per lane: a SIMD loop).
     """
     one = np.uint64(1)
+    c0 = cv[0]
+    c1 = cv[1]
+    c2 = cv[2]
+    c3 = cv[3]
     w0 = np.uint64(0)
     w1 = np.uint64(0)
     w2 = np.uint64(0)
     w3 = np.uint64(0)
     for j in range(lanes(m)):
-        v = cv[secs[j]]
+        s = np.uint64(secs[j])
         sh = np.uint64(j)
-        w0 |= (v & one) << sh
-        w1 |= ((v >> np.uint64(1)) & one) << sh
-        w2 |= ((v >> np.uint64(2)) & one) << sh
-        w3 |= ((v >> np.uint64(3)) & one) << sh
+        w0 |= ((c0 >> s) & one) << sh
+        w1 |= ((c1 >> s) & one) << sh
+        w2 |= ((c2 >> s) & one) << sh
+        w3 |= ((c3 >> s) & one) << sh
     valid = FULL if m == 64 else (one << np.uint64(m)) - one
     out[0] = w0 & valid
     out[1] = w1 & valid
