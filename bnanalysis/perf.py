@@ -27,6 +27,10 @@ def _best(fn, repeat):
     return best
 
 
+SCHEME_ROWS = (("random_order", "random-order"), ("random_node", "random-node"), ("count_5", "count:5"), ("noisy", "noisy:0.01"))
+"""The update schemes whose kernel rate :func:`bench_runners` measures beside the synchronous one."""
+
+
 def bench_runners(*, ref_trials: int = 3, trials: int = 30, steps: int = 1000, repeat: int = 5) -> dict:
     """Robot-steps per second of the reference runner and of the kernel (one network, one core)."""
     from sim import Coupling, TaskConfig, WorldConfig, batch_of, evaluate, kernel_network, make_trials, random_network, run_reference, simulate
@@ -46,16 +50,15 @@ def bench_runners(*, ref_trials: int = 3, trials: int = 30, steps: int = 1000, r
     from sim.update import UpdateScheme
 
     scheme_rates = {}
-    for label, scheme in (("random_order", UpdateScheme(mode="random_order")), ("noisy", UpdateScheme(flip=0.01))):
-        sb = batch_of(specs, steps, w, update=scheme)  # the per-trial kernel of sim.update_kernel
+    for label, text in SCHEME_ROWS:
+        sb = batch_of(specs, steps, w, update=UpdateScheme.parse(text))  # sim.update_kernel's update in the same kernel
         evaluate(kn, sb, c, w)
         scheme_rates[label] = trials * steps / _best(lambda: evaluate(kn, sb, c, w), repeat)
     ref_rate = ref_trials * steps / t_ref
     ker_rate = trials * steps / t_ker
     return {
-        "scheme_random_order_steps_per_s": scheme_rates["random_order"],
-        "scheme_noisy_steps_per_s": scheme_rates["noisy"],
-        "scheme_random_order_over_kernel": scheme_rates["random_order"] / ker_rate,
+        **{f"scheme_{label}_steps_per_s": rate for label, rate in scheme_rates.items()},
+        **{f"scheme_{label}_over_kernel": rate / ker_rate for label, rate in scheme_rates.items()},
         "reference_steps_per_s": ref_rate,
         "kernel_steps_per_s": ker_rate,
         "kernel_recording_steps_per_s": trials * steps / t_rec,
@@ -144,8 +147,8 @@ def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo
     echo(f"  kernel (evaluate)  {r['kernel_steps_per_s'] / 1e6:10.2f} M robot-steps/s   (target >= 20 M)")
     echo(f"  kernel (recording) {r['kernel_recording_steps_per_s'] / 1e6:10.2f} M robot-steps/s")
     echo(f"  kernel / reference {r['kernel_over_reference']:10.0f} x             (target >= 40 x)")
-    echo(f"  random-order update (per-trial kernel) {r['scheme_random_order_steps_per_s'] / 1e6:.2f} M robot-steps/s, "
-         f"noisy {r['scheme_noisy_steps_per_s'] / 1e6:.2f} M ({r['scheme_random_order_over_kernel']:.2f} x the bit-sliced kernel)")
+    echo("  update schemes (bit-sliced, sim.update_kernel), M robot-steps/s and x the synchronous kernel: " + ", ".join(
+        f"{text} {r[f'scheme_{label}_steps_per_s'] / 1e6:.2f} M ({r[f'scheme_{label}_over_kernel']:.2f} x)" for label, text in SCHEME_ROWS))
     with tempfile.TemporaryDirectory() as tmp:
         m = measure_mcap(n_steps=S["mcap_steps"], tmpdir=tmp, repeats=S["repeat"] if full else 1)
     results["mcap"] = m
