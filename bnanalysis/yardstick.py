@@ -9,7 +9,7 @@ measured in the same run does not.  Three rows (issue 14):
   candidate (and each phase's starting network) in full with the plain loop -- that cost is the plain
   loop's measured time per evaluation of each phase's training batch times the number of evaluations,
   not 25,000 evaluations actually run;
-* **campaign efficiency**: a small campaign's wall time over (sum of its runs' own times / workers).
+* **campaign efficiency**: a small campaign's wall time over (sum of its runs' own whole times / workers).
 
 The first two rows time one thread's CPU time (``time.thread_time``), not the wall clock: on a shared
 machine a process waits for a core for a varying share of the wall time, and only its CPU time says
@@ -95,18 +95,21 @@ def bench_design_vs_plain(iterations: tuple[int, int] = (5000, 20000), *, seed: 
 
 
 def bench_campaign_efficiency(*, runs: int = 6, iterations: tuple[int, int] = (500, 2000), workers: int = 2) -> dict:
-    """Wall time of a small campaign (``runs`` runs of ``iterations``) over the sum of its runs' times / ``workers``."""
+    """Wall time of a small campaign (``runs`` runs of ``iterations``) over the sum of its runs' whole times / ``workers``.
+
+    The campaign's own :attr:`design.campaign.CampaignResult.timing` (``timing.json``): each run's time is
+    all of its work on the worker (``total_seconds``: search, tests, files), the wall time also holds the
+    cluster's start and the final tables and figures -- the fixed costs the ratio shows.
+    """
     from design.campaign import run_campaign
     from design.config import DesignConfig, paper_schedule
 
     cfg = DesignConfig(schedule=paper_schedule(iterations))
     with tempfile.TemporaryDirectory() as tmp:
-        t = time.perf_counter()
         res = run_campaign(cfg, tmp, runs=runs, seed=3, workers=workers, record=False)
-        wall = time.perf_counter() - t
-    run_secs = float(res.runs["seconds"].sum())
-    return {"runs": runs, "iterations": sum(iterations), "workers": workers, "wall_seconds": wall,
-            "sum_run_seconds": run_secs, "wall_over_ideal": wall / (run_secs / workers)}
+    t = res.timing
+    return {"runs": runs, "iterations": sum(iterations), "workers": workers, "wall_seconds": t["wall_seconds"],
+            "sum_run_seconds": t["sum_run_seconds"], "wall_over_ideal": t["wall_over_ideal"]}
 
 
 def bench_yardstick(size: str = "full", echo=print) -> dict:
