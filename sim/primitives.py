@@ -35,7 +35,7 @@ __all__ = [
     "FULL", "Physics", "Wiring", "Trials", "Net", "physics", "wiring", "trial_arrays", "net_arrays", "pivot_table",
     "drive", "sense_light", "advance_phase", "score", "tree3", "node_value", "all_k3", "update", "track_node", "track_reads", "flush_reads",
     "lanes", "lane_sectors", "code_values", "light_words", "lane_bits", "lane_word", "popcount", "lane_wheels", "lane_moves",
-    "wheel_speeds", "table_masks",
+    "wheel_speeds", "table_masks", "record_final",
 ]
 
 FULL = np.uint64(0xFFFFFFFFFFFFFFFF)
@@ -408,3 +408,15 @@ def lane_moves(xs, ys, ths, cs, sn, lw, rw, m, P, parity, sc):  # pragma: no cov
         cs[j] = c
         sn[j] = s
         sc[j] = score(before, after, parity[j])
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def record_final(final, sel, c0, m, xs, ys, ths, cs, sn):  # pragma: no cover - compiled
+    """``final[sel[c0 + j]]`` = the pose ``(x, y, theta, cos, sin)`` of lane ``j < m`` (a recording's last pose)."""
+    for j in range(m):
+        g = sel[c0 + j]
+        final[g, 0] = xs[j]
+        final[g, 1] = ys[j]
+        final[g, 2] = ths[j]
+        final[g, 3] = cs[j]
+        final[g, 4] = sn[j]

@@ -136,13 +136,7 @@ def _run(net, A, tr, P, rec, opt, T):  # pragma: no cover - compiled
         if opt.track:
             pr.flush_reads(acc, kdeg, free, sel, c0, m, opt.reads)
         if rec.on:
-            for j in range(m):
-                g = sel[c0 + j]
-                rec.final[g, 0] = xs[j]
-                rec.final[g, 1] = ys[j]
-                rec.final[g, 2] = ths[j]
-                rec.final[g, 3] = cs[j]
-                rec.final[g, 4] = sn[j]
+            pr.record_final(rec.final, sel, c0, m, xs, ys, ths, cs, sn)
     return sums, simulated, False
 
 
