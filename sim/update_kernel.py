@@ -35,16 +35,18 @@ from sim.update import MODES
 
 __all__ = ["Draws", "draws_record", "scheme_update"]
 
-Draws = namedtuple("Draws", ["mode", "order", "picks", "flips", "flip_on", "flip_words"])
+Draws = namedtuple("Draws", ["mode", "order", "picks", "flips", "flip_on", "flip_words", "lane_states"])
 Draws.__doc__ = """The update scheme's draws as the kernel reads them (``mode``: index in :data:`sim.update.MODES`;
-``flip_words``: scratch for one step's flip words, one per node or update slot)."""
+``flip_words``: scratch for one step's flip words, one per node or update slot; ``lane_states``: scratch,
+one state per lane as an N-bit integer)."""
 
 
 def draws_record(draws) -> Draws:
     """The :class:`Draws` record of a :class:`sim.update.UpdateDraws` (a new one per call: it holds scratch)."""
     picks = draws.picks if draws.picks.size else np.zeros((0, 0, 0), dtype=np.uint32)
     scratch = np.zeros(max(draws.order.shape[2], draws.flips.shape[2], 1), dtype=np.uint64)
-    return Draws(MODES.index(draws.scheme.mode), draws.order, picks, draws.flips, draws.scheme.flip > 0.0, scratch)
+    return Draws(MODES.index(draws.scheme.mode), draws.order, picks, draws.flips, draws.scheme.flip > 0.0, scratch,
+                 np.zeros(64, dtype=np.uint64))
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -65,6 +67,80 @@ def _flip_words(flips, sel, c0, m, t, out):  # pragma: no cover - compiled
 def _write(words, i, v, pm):  # pragma: no cover - compiled
     """Node ``i``'s word takes ``v`` in the lanes of ``pm`` and keeps its bits elsewhere."""
     words[i] = (v & pm) | (words[i] & ~pm)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _to_lanes(words, m, st):  # pragma: no cover - compiled
+    """``st[j]`` = lane ``j``'s state as an integer (bit ``i`` = node ``i``), for ``N <= 64`` nodes."""
+    one = np.uint64(1)
+    for j in range(pr.lanes(m)):
+        st[j] = 0
+    for i in range(words.size):
+        w = words[i]
+        sh = np.uint64(i)
+        for j in range(pr.lanes(m)):
+            st[j] |= ((w >> np.uint64(j)) & one) << sh
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _from_lanes(st, m, valid, words):  # pragma: no cover - compiled
+    """The inverse of :func:`_to_lanes` for the lanes ``j < m`` (``valid``: their word)."""
+    one = np.uint64(1)
+    for i in range(words.size):
+        sh = np.uint64(i)
+        w = np.uint64(0)
+        for j in range(pr.lanes(m)):
+            w |= ((st[j] >> sh) & one) << np.uint64(j)
+        words[i] = w & valid
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _lane_update(s, i, regs, kdeg, tabs, k3, v_flip, track, acc, bit):  # pragma: no cover - compiled
+    """One lane's update of node ``i`` in its state ``s`` (an integer): the new state."""
+    one = np.uint64(1)
+    if k3:
+        row = (((s >> np.uint64(regs[i, 0])) & one) << np.uint64(2)) | (((s >> np.uint64(regs[i, 1])) & one) << one) \
+            | ((s >> np.uint64(regs[i, 2])) & one)
+    else:
+        row = np.uint64(0)
+        for jj in range(kdeg[i]):
+            row = (row << one) | ((s >> np.uint64(regs[i, jj])) & one)
+    v = np.uint64(tabs[i, row]) ^ v_flip
+    if track:
+        acc[i, row] |= bit
+    sh = np.uint64(i)
+    return (s & ~(one << sh)) | (v << sh)
+
+
+@numba.njit(cache=True, nogil=True)
+def _lane_by_lane(words, net, acc, track, D, sel, c0, m, valid, t, k3):  # pragma: no cover - compiled
+    """Modes random order / random node / count for ``N <= 64``: each lane's node updates one after the other on
+    its state as one integer (a few register operations per update), the words converted to and from lanes."""
+    regs, kdeg, tabs, free = net
+    F = free.size
+    st = D.lane_states
+    _to_lanes(words, m, st)
+    isfree = np.uint64(0)
+    for fi in range(F):
+        isfree |= np.uint64(1) << np.uint64(free[fi])
+    one = np.uint64(1)
+    for j in range(m):
+        g = sel[c0 + j]
+        bit = one << np.uint64(j)
+        s = st[j]
+        if D.mode == 1:
+            for p in range(D.order.shape[2]):
+                i = D.order[g, t - 1, p]
+                if (isfree >> np.uint64(i)) & one:
+                    fv = np.uint64(D.flips[g, t - 1, i]) if D.flip_on else np.uint64(0)
+                    s = _lane_update(s, i, regs, kdeg, tabs, k3, fv, track, acc, bit)
+        elif F > 0:
+            for slot in range(D.picks.shape[2]):
+                i = free[(np.uint64(D.picks[g, t - 1, slot]) * np.uint64(F)) >> np.uint64(32)]
+                fv = np.uint64(D.flips[g, t - 1, slot]) if D.flip_on else np.uint64(0)
+                s = _lane_update(s, i, regs, kdeg, tabs, k3, fv, track, acc, bit)
+        st[j] = s
+    _from_lanes(st, m, valid, words)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -92,6 +168,17 @@ def scheme_update(words, new, net, masks, buf, mt, pm, acc, track, D, sel, c0, m
         return
     one = np.uint64(1)
     k3 = pr.all_k3(kdeg, free)
+    if words.size <= 64:  # (the flags as constants: a specialisation each, 8 x faster than runtime flags)
+        if k3 and track:
+            _lane_by_lane(words, net, acc, True, D, sel, c0, m, valid, t, True)
+        elif k3:
+            _lane_by_lane(words, net, acc, False, D, sel, c0, m, valid, t, True)
+        elif track:
+            _lane_by_lane(words, net, acc, True, D, sel, c0, m, valid, t, False)
+        else:
+            _lane_by_lane(words, net, acc, False, D, sel, c0, m, valid, t, False)
+        return
+    # more than 64 nodes: one update position at a time, word-wide (see the module docstring)
     if D.flip_on:  # this step's flip words: by node (random order) or by update slot
         _flip_words(D.flips, sel, c0, m, t, fl)
     if D.mode == 1:  # random order: N positions

@@ -241,3 +241,23 @@ def test_bad_scheme_fields():
         UpdateScheme(mode="random_node", updates=3)
     with pytest.raises(ParameterError, match="Invalid update scheme"):
         UpdateScheme.from_dict({"mode": "count", "speed": 1})
+
+
+@pytest.mark.parametrize("scheme", [UpdateScheme(mode="random_order", flip=0.1), UpdateScheme(mode="count", updates=9, flip=0.05),
+                                    UpdateScheme(mode="random_node")], ids=str)
+def test_more_than_64_nodes_take_the_word_wide_path_and_equal_the_reference(scheme):
+    """Up to 64 nodes a lane's state is one integer (sim.update_kernel._lane_by_lane); beyond, each update
+    position is done word-wide with pick masks: both equal the reference, reads and bound included."""
+    task = TaskConfig(steps=60, clap_range=(20, 30))
+    net = random_network(70, 3, rng=4)
+    specs = make_trials(5, task, 70, 8)
+    world = WorldConfig(sensor_noise=0.05)
+    ref = run_reference(net, specs, world=world, task=task, update=scheme)
+    assert_same(ref, simulate(net, specs, world=world, task=task, update=scheme))
+    coupling = Coupling()
+    kn = kernel_network(net, coupling)
+    batch = batch_of(specs, task.steps, world, task.alpha, net.n, update=scheme)
+    ev = evaluate(kn, batch, coupling, world, track_reads=True)
+    assert np.array_equal(ev.errors, ref.errors)
+    i, r = next((int(i), r) for i in kn.free for r in range(8) if not ev.reads_any[i, r])
+    assert np.array_equal(simulate(net.flipped(i, r), specs, world=world, task=task, update=scheme).states, ref.states)
