@@ -161,6 +161,9 @@ def prepare_campaign(config: DesignConfig, out: str | os.PathLike, *, runs: int,
     header = {"seed": int(seed), "runs": runs, "seeds": seeds, "config": config.to_dict()}
     _check_campaign_file(out, header)
     todo = [i for i in range(runs) if load_result(out / "runs" / f"run_{i:03d}") is None]
+    for i in todo:  # a killed worker's temporary files (logs.atomic: ".NAME.partial-XXXXXXXX"); the run starts again
+        for tmp in (out / "runs" / f"run_{i:03d}").glob(".*.partial-*"):
+            tmp.unlink(missing_ok=True)
     return out, seeds, todo
 
 

@@ -34,3 +34,17 @@ def test_a_corrupt_result_json_is_recomputed_identically(tmp_path):
     assert seen == [1] and again.reused == 2 and not again.failed
     redone = json.loads(res.read_text())
     assert redone["train_errors"] == good["train_errors"] and redone["seed"] == good["seed"]
+
+
+def test_a_killed_runs_temporary_files_are_removed_when_it_is_redone(tmp_path):
+    run_campaign(tiny(), tmp_path, runs=2, seed=4, workers=0, record=False)
+    run1 = tmp_path / "runs" / "run_001"
+    (run1 / "result.json").unlink()  # as if the worker was killed while writing run 1
+    stale = [run1 / ".design.mcap.partial-0a1b2c3d", run1 / ".network.json.partial-deadbeef"]
+    for p in stale:
+        p.write_bytes(b"half")
+    kept = tmp_path / "runs" / "run_000" / ".notes.partial-00000000"  # a finished run's directory is not touched
+    kept.write_text("x")
+    again = run_campaign(tiny(), tmp_path, runs=2, seed=4, workers=0, record=False)
+    assert again.reused == 1 and (run1 / "result.json").is_file()
+    assert not any(p.exists() for p in stale) and not list(run1.glob(".*.partial-*")) and kept.exists()
