@@ -7,7 +7,9 @@ and campaign seed, so run ``i`` of every scheme starts from the same random netw
 then evaluates every final network on its design's training and test trials under *every* scheme (a
 network designed synchronously and run asynchronously, and so on), and :func:`scheme_table` counts the
 successes per (design scheme, test scheme) with exact Clopper-Pearson intervals and compares each
-design scheme with the synchronous one by Fisher's exact test (scipy).
+design scheme with the synchronous one by Fisher's exact test and, paired by run (run ``i`` of every
+scheme starts from the same network), by the exact McNemar test and the Wilcoxon signed-rank test of the
+median test errors (scipy).
 
 A network is *successful under a scheme* when its median training and test errors under that scheme
 are both below :data:`design.campaign.SUCCESS_ERROR` (the campaign's criterion); on the diagonal
@@ -73,6 +75,7 @@ class SchemeComparison:
         t = self.table
         cols = ["designed under", "tested under", "runs", "successful", "rate", "95 % CI (exact)", "median test E < 0.11",
                 "phototaxis only", "median of median test E", "Fisher p vs synchronous design",
+                "paired by run vs synchronous design: only this / only sync, McNemar p", "median paired diff of test E, Wilcoxon p",
                 "kept / successful as designed", "McNemar p vs as designed (paired)"]
         lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
 
@@ -83,10 +86,13 @@ class SchemeComparison:
             same = r["design"] == r["test"]
             mc = "–" if same or "mcnemar_p" not in r else fmt_p(float(r["mcnemar_p"]))
             kept = "–" if same or "kept" not in r else f"{int(r['kept'])} / {int(r['successful_as_designed'])}"
+            has_pairs = int(r.get("pairs", 0) or 0) > 0
+            pm = f"{int(r['only_design'])} / {int(r['only_baseline'])}, {fmt_p(float(r['paired_mcnemar_p']))}" if has_pairs else "–"
+            wx = f"{float(r['median_diff']):+.3f}, {fmt_p(float(r['wilcoxon_p']))}" if has_pairs else "–"
             lines.append(
                 f"| {r['design']} | {r['test']} | {r['runs']} | {r['successful']} | {r['rate']:.2f} | "
                 f"[{r['ci_low']:.2f}, {r['ci_high']:.2f}] | {r['good']} | {r['phototaxis_only']} | {r['median_test']:.3f} | "
-                f"{fmt_p(r['fisher_p'])} | {kept} | {mc} |"
+                f"{fmt_p(r['fisher_p'])} | {pm} | {wx} | {kept} | {mc} |"
             )
         return "\n".join(lines)
 
@@ -147,21 +153,37 @@ def scheme_table(cross: pd.DataFrame, *, baseline: str = "synchronous") -> pd.Da
     successful as designed that stay successful under the test scheme, ``gained`` those successful only
     under the test scheme, and ``mcnemar_p`` is the exact McNemar test of the same networks tested as
     designed against tested under the test scheme (:func:`design.stats.mcnemar`; 1 on the diagonal).
+
+    A third, paired by run: run ``i`` of every design scheme starts from the same random network with the
+    same seed, so each design scheme is also compared with ``baseline`` run by run on the runs both
+    finished (``pairs``): ``paired_mcnemar_p`` on the successes (``only_design`` / ``only_baseline``: the
+    discordant runs), and the Wilcoxon signed-rank test (scipy, two-sided, exact for fewer than 50 pairs
+    without ties) of the median test errors, with ``median_diff``, the median of the paired differences
+    (design minus baseline; > 0: worse than the baseline).
     """
-    from scipy.stats import fisher_exact
+    from scipy.stats import fisher_exact, wilcoxon
 
     from design.stats import count_ci, mcnemar
 
+    nan = float("nan")
     rows = []
     for (d, t), g in cross.groupby(["design", "test"], sort=False):
         k, n = int(g["success"].sum()), len(g)
         lo, hi = count_ci(k, n)
         base = cross[(cross["design"] == baseline) & (cross["test"] == t)]
+        paired = {"pairs": 0, "only_design": 0, "only_baseline": 0, "paired_mcnemar_p": nan, "median_diff": nan, "wilcoxon_p": nan}
         if d == baseline or base.empty:
-            p = float("nan")
+            p = nan
         else:
             kb, nb = int(base["success"].sum()), len(base)
             p = float(fisher_exact([[k, n - k], [kb, nb - kb]]).pvalue)
+            both = g.merge(base, on="run", how="inner", suffixes=("", "_base"))
+            sd, sb = both["success"].to_numpy(dtype=bool), both["success_base"].to_numpy(dtype=bool)
+            diff = (both["test_median"] - both["test_median_base"]).to_numpy(dtype=float)
+            od, ob = int((sd & ~sb).sum()), int((sb & ~sd).sum())
+            paired = {"pairs": len(both), "only_design": od, "only_baseline": ob, "paired_mcnemar_p": mcnemar(od, ob),
+                      "median_diff": float(np.median(diff)) if diff.size else nan,
+                      "wilcoxon_p": float(wilcoxon(diff).pvalue) if np.any(diff != 0) else (1.0 if diff.size else nan)}
         own = cross[(cross["design"] == d) & (cross["test"] == d)].set_index("run")["success"]
         here = g.set_index("run")["success"].to_numpy(dtype=bool)
         as_designed = own.reindex(g["run"]).fillna(False).to_numpy(dtype=bool)
@@ -171,7 +193,7 @@ def scheme_table(cross: pd.DataFrame, *, baseline: str = "synchronous") -> pd.Da
                      "ci_low": lo, "ci_high": hi, "good": int(g["good"].sum()), "phototaxis_only": int(g["phototaxis_only"].sum()),
                      "median_test": float(g["test_median"].median()), "fisher_p": p,
                      "successful_as_designed": int(own.sum()), "kept": kept, "gained": gained,
-                     "mcnemar_p": mcnemar(lost, gained)})
+                     "mcnemar_p": mcnemar(lost, gained), **paired})
     return pd.DataFrame(rows)
 
 

@@ -52,3 +52,35 @@ def test_clopper_pearson_and_names():
     assert scheme_dir("noisy:0.01") == "synchronous_flip_0.01" and scheme_dir("count:5") == "count_5"
     with pytest.raises(ParameterError, match="must not repeat a scheme"):
         cross_test("/nonexistent", ["sync", "synchronous"], 1)
+
+
+def test_design_schemes_are_also_compared_with_the_baseline_paired_by_run():
+    """Run i of every scheme starts from the same network: McNemar on the discordant runs, Wilcoxon on the
+    paired median test errors (only the runs both designs finished)."""
+    import numpy as np
+    from scipy.stats import wilcoxon
+
+    from design.stats import mcnemar
+
+    base_med = [0.10, 0.20, 0.30, 0.40, 0.50, 0.60]
+    other_med = [0.15, 0.35, 0.20, 0.55, 0.70, 0.90]  # run 5 missing from the other scheme's campaign below
+    rows = []
+    for r, m in enumerate(base_med):
+        rows.append({"design": "synchronous", "run": r, "test": "synchronous", "test_median": m, "success": m < 0.25})
+    for r, m in enumerate(other_med[:5]):
+        rows.append({"design": "random-node", "run": r, "test": "synchronous", "test_median": m, "success": m < 0.25})
+    df = pd.DataFrame([{**r, "train_median": 0.1, "test_mean": r["test_median"], "good": False, "phototaxis_only": False,
+                        "behaviour": ""} for r in rows])
+    t = scheme_table(df).set_index(["design", "test"])
+    o = t.loc[("random-node", "synchronous")]
+    diff = np.array(other_med[:5]) - np.array(base_med[:5])
+    # successes: base runs 0, 1; other runs 0, 2 -> only other: run 2; only base: run 1
+    assert (o["pairs"], o["only_design"], o["only_baseline"]) == (5, 1, 1)
+    assert o["paired_mcnemar_p"] == mcnemar(1, 1) == 1.0
+    assert o["median_diff"] == pytest.approx(np.median(diff)) and o["wilcoxon_p"] == pytest.approx(wilcoxon(diff).pvalue)
+    b = t.loc[("synchronous", "synchronous")]
+    assert b["pairs"] == 0 and np.isnan(b["wilcoxon_p"])
+    from bnanalysis.studies.update_schemes import SchemeComparison
+
+    line = SchemeComparison(df, scheme_table(df), None).markdown().splitlines()[3]
+    assert f"| 1 / 1, 1.000 | {np.median(diff):+.3f}, {wilcoxon(diff).pvalue:.3f} |" in line
