@@ -208,17 +208,10 @@ def update(words, new, regs, kdeg, masks, free, buf):  # pragma: no cover - comp
         i = free[fi]
         k = kdeg[i]
         if k == 3:  # the paper's K: the same tree, unrolled
-            x2 = words[regs[i, 2]]
-            x1 = words[regs[i, 1]]
-            x0 = words[regs[i, 0]]
-            m01 = (x2 & masks[i, 1]) | (~x2 & masks[i, 0])
-            m23 = (x2 & masks[i, 3]) | (~x2 & masks[i, 2])
-            m45 = (x2 & masks[i, 5]) | (~x2 & masks[i, 4])
-            m67 = (x2 & masks[i, 7]) | (~x2 & masks[i, 6])
-            m03 = (x1 & m23) | (~x1 & m01)
-            m47 = (x1 & m67) | (~x1 & m45)
-            new[i] = (x0 & m47) | (~x0 & m03)
+            new[i] = tree3(words, regs, masks, i)
             continue
+        # the tree of node_value_tree written out here: a call in this loop, even one never made, made the
+        # synchronous kernel 2 x slower (measured on fresh numba caches)
         size = 1 << k
         for r in range(size):
             buf[r] = masks[i, r]
