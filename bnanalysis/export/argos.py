@@ -34,6 +34,7 @@ def lua_values(model: ControllerModel) -> dict[str, str]:
         "LUA_REGS": regs,
         "LUA_TABLES": tables,
         "CODE_BITS": code,
+        "FREE1": ", ".join(str(i + 1) for i in model.free_nodes),
     }
 
 

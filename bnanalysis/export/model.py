@@ -79,12 +79,42 @@ class ControllerModel:
         return LIGHT_CODES[self.coupling.light_code]
 
     @property
+    def free_nodes(self) -> list[int]:
+        """The nodes the network updates (all but the coupled inputs), in increasing order."""
+        inputs = set(self.coupling.input_nodes)
+        return [i for i in range(self.n) if i not in inputs]
+
+    @property
     def update_text(self) -> str:
-        """The update the controller runs, and a warning when the design used another one."""
-        if self.update.is_default:
+        """The update the controller runs (the designed network's scheme)."""
+        u = self.update
+        if u.is_default:
             return "synchronous, deterministic (as designed)"
-        return (f"synchronous, deterministic -- NOTE: the network was designed under the '{self.update}' scheme "
-                "(sim.update); the exported controller runs the synchronous update")
+        what = {"synchronous": "every free node at once from the clamped state",
+                "random_order": "every free node once, one after the other, in an order drawn at each step",
+                "random_node": "one free node drawn at each step",
+                "count": f"{u.updates} free nodes drawn with replacement at each step, one after the other"}[u.mode]
+        flip = f"; each node update negated with probability {u.flip:g}" if u.flip else ""
+        return (f"'{u}' (as designed; bnrobotics sim.update): {what}{flip}. The draws come from the controller's "
+                "own generator, or are given per step to replay a simulated trial")
+
+    def scheme_values(self) -> dict[str, str]:
+        """The update scheme's placeholders (see the C header's BN_UPDATE_MODE ... BN_HAS_DRAWS)."""
+        from sim.update import MODES
+
+        u, free = self.update, self.free_nodes
+        updates = u.updates_per_step(len(free)) if u.mode in ("random_node", "count") else 1
+        n_flips = (self.n if u.per_node else updates) if u.flip > 0 else 1
+        return {
+            "UPDATE_MODE": str(MODES.index(u.mode)),
+            "UPDATES": str(updates),
+            "FLIP_THRESHOLD": f"{round(u.flip * 2 ** 32)}ULL",
+            "FLIP_P": repr(float(u.flip)),
+            "N_FLIPS": str(n_flips),
+            "HAS_DRAWS": "0" if u.is_default else "1",
+            "N_FREE": str(len(free)),
+            "FREE": ", ".join(map(str, free)) if free else "0",
+        }
 
     @property
     def provenance(self) -> str:
@@ -121,6 +151,7 @@ class ControllerModel:
             "START": self.start_text,
             "IS_INPUT": ", ".join("1" if i in set(c.input_nodes) else "0" for i in range(self.n)),
             "START_STATE": ", ".join(str(v) for v in self.start_state),
+            **self.scheme_values(),
         }
 
 

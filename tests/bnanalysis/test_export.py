@@ -326,7 +326,8 @@ def test_a_run_directory_brings_its_coupling_world_and_scheme(tmp_path):
     assert load_for_export(tmp_path / "run" / "network.json").coupling.light_code == "johnson"
     files = export(m, "c", tmp_path / "c")
     h = (tmp_path / "c" / "bn_controller.h").read_text()
-    assert "cyclic Johnson" in h and "#define BN_WHEEL_SPEED_MPS 0.04" in h and "designed under the 'random-node' scheme" in h
+    assert "cyclic Johnson" in h and "#define BN_WHEEL_SPEED_MPS 0.04" in h and "Update: 'random-node' (as designed" in h
+    assert "#define BN_UPDATE_MODE 2" in h and "#define BN_HAS_DRAWS 1" in h
     assert "0x0, 0x1, 0x3, 0x7, 0xf, 0xe, 0xc, 0x8" in (tmp_path / "c" / "bn_controller.c").read_text()
     assert [p.name for p in files] == ["bn_controller.h", "bn_controller.c", "main.c", "Makefile"]
     lua = export(m, "argos", tmp_path / "lua")[0].read_text()
@@ -352,3 +353,60 @@ def test_bad_export_inputs(tmp_path):
         load_for_export(tmp_path / "empty")
     with pytest.raises(ParameterError, match="only 5 nodes"):
         ControllerModel.of(random_network(5, 2, rng=0))
+
+
+# ----------------------------------------------------------------------------- update schemes
+SCHEME_TEXTS = ["noisy:0.1", "random-order", "random-order+flip:0.2", "random-node", "count:37+flip:0.05"]
+
+
+def scheme_lines(tr, draws, j, u):
+    """The filter's input of trial j: SOUND SECTOR, then the step's draws (order or picks, then flips)."""
+    lines = []
+    for t in range(tr.steps):
+        extra = list(draws.order[j, t]) if u.mode == "random_order" else list(draws.picks[j, t]) if u.mode in ("random_node", "count") else []
+        extra += list(draws.flips[j, t]) if u.flip > 0 else []
+        lines.append(" ".join(str(int(v)) for v in (tr.sound[j, t], tr.sector[j, t], *extra)))
+    return "\n".join(lines) + "\n"
+
+
+def scheme_case(text):
+    from sim.update import UpdateScheme, batch_draws
+
+    u = UpdateScheme.parse(text)
+    net, task = random_network(20, 3, rng=3), TaskConfig(steps=120, clap_range=(40, 60))
+    specs = make_trials(3, task, 20, 1)
+    tr = simulate(net, specs, task=task, update=u)
+    return u, net, task, tr, batch_draws([s.noise_seed for s in specs], task.steps, 20, u)
+
+
+@needs_cc
+@pytest.mark.parametrize("text", SCHEME_TEXTS)
+def test_c_controller_runs_the_designed_scheme_and_replays_its_draws(tmp_path, text):
+    """Fed each step's draws, the C filter reproduces every state of trials simulated under the scheme;
+    without them it draws from its own generator (seeded, so the same seed gives the same run)."""
+    u, net, task, tr, draws = scheme_case(text)
+    export(ControllerModel.of(net, task=task, update=u), "c", tmp_path)
+    compile_c(tmp_path, tmp_path / "bn_filter", "main.c", "bn_controller.c")
+    for j in range(tr.states.shape[0]):
+        res = run_filter([str(tmp_path / "bn_filter")], scheme_lines(tr, draws, j, u))
+        assert res.returncode == 0, res.stderr
+        assert res.stdout.splitlines() == states_text(tr, j)
+    own = [run_filter([str(tmp_path / "bn_filter"), "-s", str(seed)], words(tr, 0)).stdout for seed in (5, 5, 6)]
+    assert own[0] == own[1] and own[0] != own[2] and len(own[0].splitlines()) == tr.steps
+    bad = run_filter([str(tmp_path / "bn_filter")], "0 3 1 2\n")
+    assert bad.returncode == 2 and "optionally followed by the step's" in bad.stderr and bad.stdout == ""
+
+
+@needs_lua
+@pytest.mark.parametrize("text", SCHEME_TEXTS)
+def test_lua_controller_runs_the_designed_scheme_and_replays_its_draws(tmp_path, text):
+    u, net, task, tr, draws = scheme_case(text)
+    export(ControllerModel.of(net, task=task, update=u), "argos", tmp_path)
+    for j in range(tr.states.shape[0]):
+        res = run_filter([LUA, str(tmp_path / "bn_filter.lua")], scheme_lines(tr, draws, j, u))
+        assert res.returncode == 0, res.stderr
+        assert res.stdout.splitlines() == states_text(tr, j)
+    own = run_filter([LUA, str(tmp_path / "bn_filter.lua")], words(tr, 0))
+    assert own.returncode == 0 and len(own.stdout.splitlines()) == tr.steps
+    bad = run_filter([LUA, str(tmp_path / "bn_filter.lua")], "0 3 1 2\n")
+    assert bad.returncode == 2 and "optionally followed by the step's" in bad.stderr

@@ -12,8 +12,15 @@ static const uint8_t BN_TABLE[@@N_TABLE@@] = {
 @@TABLES@@
 };
 /* 1 for the input nodes (clamped by the sensors, never updated). */
+#if BN_UPDATE_MODE <= 1
 static const uint8_t BN_IS_INPUT[BN_N] = {@@IS_INPUT@@};
+#endif
 static const uint8_t BN_START[BN_N] = {@@START_STATE@@};
+/* The free (updated) nodes in increasing index order (the picks of modes 2 and 3 index them). */
+#define BN_F @@N_FREE@@
+#if BN_UPDATE_MODE >= 2
+static const uint16_t BN_FREE[BN_F > 0 ? BN_F : 1] = {@@FREE@@};
+#endif
 static const uint8_t BN_LIGHT_NODES[4] = {@@LIGHT@@};
 /* Light code of sector k (1..8) at index k - 1, 4 bits, the most significant on BN_LIGHT_NODES[0]. */
 static const uint8_t BN_CODE[8] = {@@CODE_TABLE@@};
@@ -22,11 +29,60 @@ const float BN_EPUCK_SENSOR_BEARING[8] = {
   0.3008f, 0.8008f, 1.5708f, 2.6440f, 3.6440f, 4.7124f, 5.4840f, 5.9840f
 };
 
+#define BN_DEFAULT_SEED 2463534242u
+
 void bn_reset(bn_state *s) {
   int i;
   for (i = 0; i < BN_N; ++i) s->x[i] = BN_START[i];
   s->step = 0;
+  s->rng = BN_DEFAULT_SEED;
 }
+
+void bn_seed(bn_state *s, uint32_t seed) { s->rng = seed ? seed : BN_DEFAULT_SEED; }
+
+uint32_t bn_random(bn_state *s) {
+  uint32_t x = s->rng;
+  x ^= x << 13;
+  x ^= x >> 17;
+  x ^= x << 5;
+  s->rng = x;
+  return x;
+}
+
+void bn_draw(bn_state *s, bn_draws *d) {
+  int p;
+  (void)s;
+  for (p = 0; p < BN_N; ++p) d->order[p] = (uint16_t)p;
+  for (p = 0; p < BN_UPDATES; ++p) d->picks[p] = 0;
+  for (p = 0; p < BN_N_FLIPS; ++p) d->flips[p] = 0;
+#if BN_UPDATE_MODE == 1
+  for (p = BN_N - 1; p > 0; --p) {
+    int q = (int)(((uint64_t)bn_random(s) * (uint64_t)(p + 1)) >> 32);
+    uint16_t t = d->order[p];
+    d->order[p] = d->order[q];
+    d->order[q] = t;
+  }
+#elif BN_UPDATE_MODE >= 2
+  for (p = 0; p < BN_UPDATES; ++p) d->picks[p] = bn_random(s);
+#endif
+#if BN_FLIP_THRESHOLD
+  for (p = 0; p < BN_N_FLIPS; ++p) d->flips[p] = (uint8_t)((uint64_t)bn_random(s) < (uint64_t)BN_FLIP_THRESHOLD);
+#endif
+}
+
+/* Node i's value from the state x (its truth table at the row of its regulators). */
+static uint8_t bn_value(const uint8_t *x, int i) {
+  uint32_t row = 0;
+  int j;
+  for (j = BN_REG_START[i]; j < BN_REG_START[i + 1]; ++j) row = (row << 1) | x[BN_REGS[j]];
+  return BN_TABLE[BN_TABLE_START[i] + row];
+}
+
+#if BN_FLIP_THRESHOLD
+#define BN_FLIPPED(v, d, u) ((uint8_t)((v) ^ (d)->flips[u]))
+#else
+#define BN_FLIPPED(v, d, u) (v)
+#endif
 
 void bn_light_code(int sector, uint8_t bits[4]) {
   int b;
@@ -37,25 +93,45 @@ void bn_light_code(int sector, uint8_t bits[4]) {
 }
 
 bn_wheels bn_control_step(bn_state *s, int sound, int sector) {
+#if BN_HAS_DRAWS
+  bn_draws d;
+  bn_draw(s, &d);
+  return bn_control_step_with(s, sound, sector, &d);
+#else
+  return bn_control_step_with(s, sound, sector, 0);
+#endif
+}
+
+bn_wheels bn_control_step_with(bn_state *s, int sound, int sector, const bn_draws *d) {
   uint8_t bits[4];
-  uint8_t next[BN_N];
-  int i, j, b;
+  int i, b;
   bn_wheels w;
+#if BN_UPDATE_MODE == 0
+  uint8_t next[BN_N];
+#else
+  int p;
+#endif
+  (void)d;
   /* 1. clamp the input nodes to the sensor word */
   bn_light_code(sector, bits);
   s->x[BN_SOUND_NODE] = (uint8_t)(sound ? 1 : 0);
   for (b = 0; b < 4; ++b) s->x[BN_LIGHT_NODES[b]] = bits[b];
-  /* 2. synchronous update of every other node from the clamped state */
-  for (i = 0; i < BN_N; ++i) {
-    uint32_t row = 0;
-    if (BN_IS_INPUT[i]) {
-      next[i] = s->x[i];
-      continue;
-    }
-    for (j = BN_REG_START[i]; j < BN_REG_START[i + 1]; ++j) row = (row << 1) | s->x[BN_REGS[j]];
-    next[i] = BN_TABLE[BN_TABLE_START[i] + row];
-  }
+  /* 2. the update of the free nodes from the clamped state */
+#if BN_UPDATE_MODE == 0
+  for (i = 0; i < BN_N; ++i) next[i] = BN_IS_INPUT[i] ? s->x[i] : BN_FLIPPED(bn_value(s->x, i), d, i);
   for (i = 0; i < BN_N; ++i) s->x[i] = next[i];
+#elif BN_UPDATE_MODE == 1
+  for (p = 0; p < BN_N; ++p) {
+    i = d->order[p];
+    if (i >= BN_N || BN_IS_INPUT[i]) continue;
+    s->x[i] = BN_FLIPPED(bn_value(s->x, i), d, i);
+  }
+#else
+  for (p = 0; p < BN_UPDATES && BN_F > 0; ++p) {
+    i = BN_FREE[(uint32_t)(((uint64_t)d->picks[p] * (uint64_t)BN_F) >> 32)]; /* a free node: never BN_IS_INPUT */
+    s->x[i] = BN_FLIPPED(bn_value(s->x, i), d, p);
+  }
+#endif
   s->step += 1;
   /* 3. the wheel nodes of the new state */
   w.left = s->x[BN_LEFT_NODE];

@@ -13,8 +13,8 @@
  * Light sector: 1..8, each pi/4 wide, 1 = light straight ahead, numbered clockwise
  *   (3 = light on the right, 5 = behind, 7 = on the left).
  * Update: @@UPDATE@@.
- * One control step (every @@DT@@ s): read the sensors, clamp the input nodes, update every other node
- * synchronously from the clamped state, read the wheel nodes of the new state, drive.
+ * One control step (every @@DT@@ s): read the sensors, clamp the input nodes, update the other nodes
+ * (under the update scheme above), read the wheel nodes of the new state, drive.
  * Start state (bn_reset): @@START@@.
  */
 #ifndef BN_CONTROLLER_H
@@ -33,11 +33,28 @@ extern "C" {
 #define BN_CONTROL_STEP_S @@DT@@    /* control period the network was designed for (s) */
 #define BN_WHEEL_SPEED_MPS @@SPEED@@ /* speed of a wheel that is on (m/s) */
 
+/* The update scheme (bnrobotics' sim.update): 0 synchronous, 1 random order (every free node once, in an
+ * order drawn at each step), 2 random node (one free node drawn at each step), 3 count (BN_UPDATES free
+ * nodes drawn with replacement, one after the other). */
+#define BN_UPDATE_MODE @@UPDATE_MODE@@
+#define BN_UPDATES @@UPDATES@@            /* node updates per control step in modes 2 and 3 (else 1) */
+#define BN_FLIP_THRESHOLD @@FLIP_THRESHOLD@@ /* a node update is negated when a 32-bit draw is below this: p * 2^32 (0: never) */
+#define BN_N_FLIPS @@N_FLIPS@@             /* flip draws per step: by node (modes 0, 1) or by update slot (2, 3) */
+#define BN_HAS_DRAWS @@HAS_DRAWS@@          /* 1 when a control step needs draws (any scheme but the deterministic synchronous one) */
+
 /* The network's state: one byte per node, 0 or 1. */
 typedef struct {
   uint8_t x[BN_N];
   uint32_t step; /* control steps taken since bn_reset */
+  uint32_t rng;  /* the generator of the update scheme's draws (xorshift32; bn_seed) */
 } bn_state;
+
+/* One control step's draws of the update scheme (as bnrobotics' sim.update.UpdateDraws for one step). */
+typedef struct {
+  uint16_t order[BN_N];        /* mode 1: a permutation of 0..BN_N-1 (the input nodes in it are skipped) */
+  uint32_t picks[BN_UPDATES];  /* modes 2, 3: 32-bit draws r; the node is free node number (r * F) >> 32 */
+  uint8_t flips[BN_N_FLIPS];   /* 1: negate that update's result */
+} bn_draws;
 
 /* Wheel commands of one control step: 1 = on at BN_WHEEL_SPEED_MPS, 0 = stopped. */
 typedef struct {
@@ -45,12 +62,27 @@ typedef struct {
   uint8_t right;
 } bn_wheels;
 
-/* Put the network in its start state. */
+/* Put the network in its start state (and the generator in its default state). */
 void bn_reset(bn_state *s);
 
+/* Seed the generator of the update scheme's draws (a seed of 0 is replaced by the default). */
+void bn_seed(bn_state *s, uint32_t seed);
+
+/* The generator's next 32-bit draw (xorshift32). */
+uint32_t bn_random(bn_state *s);
+
+/* Draw one control step's draws from the state's generator: a uniform permutation (Fisher-Yates), uniform
+ * 32-bit picks, flips with probability BN_FLIP_THRESHOLD / 2^32.  Same distributions as the simulator, not
+ * the same sequence (the simulator draws from numpy's generator). */
+void bn_draw(bn_state *s, bn_draws *d);
+
 /* One control step: clamp the inputs from the sensors (sound 0/1, sector 1..8), update the network,
- * return the wheel commands read from the new state.  A sector outside 1..8 is treated as 1. */
+ * return the wheel commands read from the new state.  A sector outside 1..8 is treated as 1.
+ * Under a scheme with draws they come from the state's generator (bn_draw). */
 bn_wheels bn_control_step(bn_state *s, int sound, int sector);
+
+/* The same with the given draws (d may be NULL when BN_HAS_DRAWS is 0): replays a simulated trial exactly. */
+bn_wheels bn_control_step_with(bn_state *s, int sound, int sector, const bn_draws *d);
 
 /* The 4 light bits of a sector (most significant first) in bits[0..3]. */
 void bn_light_code(int sector, uint8_t bits[4]);

@@ -33,6 +33,13 @@ BN.TABLES = {
 BN.IS_INPUT = {@@IS_INPUT@@}
 BN.START = {@@START_STATE@@}
 BN.CODE = {@@CODE_BITS@@}      -- sector k -> 4 bits, most significant first
+-- The update scheme (bnrobotics' sim.update): 0 synchronous, 1 random order, 2 random node, 3 count.
+BN.MODE = @@UPDATE_MODE@@
+BN.UPDATES = @@UPDATES@@       -- node updates per control step in modes 2 and 3
+BN.FLIP_P = @@FLIP_P@@         -- probability that a node update is negated (0: never)
+BN.N_FLIPS = @@N_FLIPS@@       -- flip draws per step: by node (modes 0, 1) or by update slot (2, 3)
+BN.HAS_DRAWS = @@HAS_DRAWS@@ == 1
+BN.FREE = {@@FREE1@@}          -- the free nodes (Lua indices), in increasing order
 
 function BN.reset()
   local x = {}
@@ -40,24 +47,57 @@ function BN.reset()
   return x
 end
 
--- One control step: clamp the inputs (sound 0/1, sector 1..8), update synchronously; returns left, right (0/1).
-function BN.control_step(x, sound, sector)
+-- One control step's draws of the update scheme from Lua's math.random (the simulator's distributions, not its
+-- sequence): {order = a permutation of the node numbers 0..N-1, picks = 32-bit integers, flips = 0/1}.
+function BN.draw()
+  local d = {order = {}, picks = {}, flips = {}}
+  if BN.MODE == 1 then
+    for p = 1, BN.N do d.order[p] = p - 1 end
+    for p = BN.N, 2, -1 do
+      local q = math.random(p)
+      d.order[p], d.order[q] = d.order[q], d.order[p]
+    end
+  elseif BN.MODE >= 2 then
+    for p = 1, BN.UPDATES do d.picks[p] = math.random(0, 4294967295) end
+  end
+  for u = 1, BN.N_FLIPS do d.flips[u] = (BN.FLIP_P > 0 and math.random() < BN.FLIP_P) and 1 or 0 end
+  return d
+end
+
+local function value(x, i, flip)
+  local row = 0
+  local regs = BN.REGS[i]
+  for j = 1, #regs do row = 2 * row + x[regs[j]] end
+  local v = BN.TABLES[i][row + 1]
+  if BN.FLIP_P > 0 and flip == 1 then v = 1 - v end
+  return v
+end
+
+-- One control step: clamp the inputs (sound 0/1, sector 1..8), update the network under its scheme (the draws d
+-- as from BN.draw, drawn here when nil); returns left, right (0/1).
+function BN.control_step(x, sound, sector, d)
   if sector == nil or sector < 1 or sector > 8 then sector = 1 end
+  if d == nil and BN.HAS_DRAWS then d = BN.draw() end
   x[BN.SOUND] = (sound ~= 0 and sound ~= false) and 1 or 0
   local code = BN.CODE[sector]
   for b = 1, 4 do x[BN.LIGHT[b]] = code[b] end
-  local nxt = {}
-  for i = 1, BN.N do
-    if BN.IS_INPUT[i] == 1 then
-      nxt[i] = x[i]
-    else
-      local row = 0
-      local regs = BN.REGS[i]
-      for j = 1, #regs do row = 2 * row + x[regs[j]] end
-      nxt[i] = BN.TABLES[i][row + 1]
+  if BN.MODE == 0 then
+    local nxt = {}
+    for i = 1, BN.N do
+      if BN.IS_INPUT[i] == 1 then nxt[i] = x[i] else nxt[i] = value(x, i, d and d.flips[i]) end
+    end
+    for i = 1, BN.N do x[i] = nxt[i] end
+  elseif BN.MODE == 1 then
+    for p = 1, BN.N do
+      local i = d.order[p] + 1
+      if BN.IS_INPUT[i] == 0 then x[i] = value(x, i, d.flips[i]) end
+    end
+  elseif #BN.FREE > 0 then
+    for p = 1, BN.UPDATES do
+      local i = BN.FREE[math.floor(d.picks[p] * #BN.FREE / 4294967296) + 1]
+      x[i] = value(x, i, d.flips[p])
     end
   end
-  for i = 1, BN.N do x[i] = nxt[i] end
   return x[BN.LEFT], x[BN.RIGHT]
 end
 

@@ -1,5 +1,7 @@
--- @@TITLE@@ -- a filter: one control step per input line "SOUND SECTOR" (0/1, 1..8); prints the state
--- after each step's update as BN.N characters 0/1 (node 0 first).  Usage: lua bn_filter.lua [START] < steps.txt
+-- @@TITLE@@ -- a filter: one control step per input line "SOUND SECTOR" (0/1, 1..8), optionally followed
+-- (under an update scheme with draws) by the step's draws as in the C filter main.c: the order (N node
+-- numbers) or the picks (BN.UPDATES integers), then the flips (0/1); prints the state after each step's update
+-- as BN.N characters 0/1 (node 0 first).  Usage: lua bn_filter.lua [START] < steps.txt
 local dir = (arg and arg[0] and arg[0]:match("^(.*[/\\])")) or "./"
 local BN = dofile(dir .. "bn_controller.lua")
 local x = BN.reset()
@@ -11,17 +13,42 @@ if arg and arg[1] then
   end
   for i = 1, BN.N do x[i] = tonumber(start:sub(i, i)) end
 end
+local n_picks = (BN.MODE == 1 and BN.N) or (BN.MODE >= 2 and BN.UPDATES) or 0
+local n_draws = n_picks + ((BN.FLIP_P > 0) and BN.N_FLIPS or 0)
 local lineno = 0
 for line in io.lines() do
   lineno = lineno + 1
   if not (line:match("^%s*$") or line:match("^#")) then
-    local s, k = line:match("^%s*(%d+)%s+(%d+)%s*$")
-    s, k = tonumber(s), tonumber(k)
-    if s == nil or k == nil or (s ~= 0 and s ~= 1) or k < 1 or k > 8 then
-      io.stderr:write(string.format("error: line %d must be 'SOUND SECTOR' with SOUND 0 or 1 and SECTOR 1..8; got '%s'\n", lineno, line))
+    local v, ok = {}, true
+    for tok in line:gmatch("%S+") do
+      local n = tok:match("^%d+$") and tonumber(tok)
+      if n == nil then ok = false end
+      v[#v + 1] = n
+    end
+    ok = ok and (#v == 2 or (BN.HAS_DRAWS and #v == 2 + n_draws)) and (v[1] == 0 or v[1] == 1) and v[2] >= 1 and v[2] <= 8
+    local d = nil
+    if ok and #v > 2 then
+      d = {order = {}, picks = {}, flips = {}}
+      for p = 1, n_picks do
+        if BN.MODE == 1 then
+          ok = ok and v[2 + p] < BN.N
+          d.order[p] = v[2 + p]
+        else
+          ok = ok and v[2 + p] <= 4294967295
+          d.picks[p] = v[2 + p]
+        end
+      end
+      for u = 1, n_draws - n_picks do
+        ok = ok and v[2 + n_picks + u] <= 1
+        d.flips[u] = v[2 + n_picks + u]
+      end
+    end
+    if not ok then
+      io.stderr:write(string.format("error: line %d must be 'SOUND SECTOR' with SOUND 0 or 1 and SECTOR 1..8%s; got '%s'\n", lineno,
+        BN.HAS_DRAWS and string.format(", optionally followed by the step's %d draws", n_draws) or "", line))
       os.exit(2)
     end
-    BN.control_step(x, s, k)
+    BN.control_step(x, v[1], v[2], d)
     io.write(BN.state_string(x), "\n")
   end
 end
