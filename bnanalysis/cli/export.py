@@ -16,7 +16,7 @@ def register(sub) -> None:
     p = options.command(
         sub, "export", help="write a network as a C, Webots or ARGoS controller (no dependency on bnrobotics)",
         description="Export a network file or a design run directory as a self-contained controller: the truth tables, "
-        "the synchronous update, the sensor encoding (light sector -> the 4-bit code, sound), the wheel commands and the "
+        "the update (synchronous, or the scheme the network was designed under), the sensor encoding (light sector -> the 4-bit code, sound), the wheel commands and the "
         "start state. Targets: c (C99 core + a filter program main.c), webots (the e-puck model's controller), "
         "argos (a Lua controller). See docs/export.md.",
     )

@@ -2,7 +2,7 @@
 
 The paper's best network "was then ported into a real robotic platform" (an e-puck).  ``bnrobot export
 NETWORK --target c|webots|argos --out DIR`` writes a controller that needs nothing of this package:
-the truth tables, the synchronous update, the sensor encoding (light sector -> the 4-bit code of the
+the truth tables, the update (the designed scheme), the sensor encoding (light sector -> the 4-bit code of the
 coupling, sound), the wheel commands and the start state.
 
 * :mod:`bnanalysis.export.c` -- C99 core (``bn_controller.h``/``.c``) and a filter program ``main.c``;
