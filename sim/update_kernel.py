@@ -1,26 +1,28 @@
-"""The compiled, bit-sliced update of the non-default schemes (asynchronous, noisy) for :mod:`sim.kernel`.
+"""The compiled update of the non-default schemes (asynchronous, noisy) inside the one kernel of :mod:`sim.kernel`.
 
 The kernel of :mod:`sim.kernel` holds up to 64 trials in lock-step, one 64-bit word per node whose bit
-``j`` is the node's value in lane (trial) ``j``.  Under the schemes of :mod:`sim.update` every trial has
-its own random order, picks and flips, yet each *update position* still changes exactly one node per
-lane.  So one position is done word-wide: the lanes are sorted by the node they update there (a *pick
-mask* per node: the lanes whose update at this position is of that node), every node with a non-empty
-mask is evaluated on the current words (the multiplexer of :func:`sim.primitives.node_value`, for all
-lanes at once), its flip word is applied, and the result is written into the node's word in the lanes
-of its mask only (``(value & mask) | (word & ~mask)``).  A lane reads the other nodes' words as its own
-trial's sequential update would: the masks of one position are disjoint, so the writes made earlier in
-the same position are in other lanes.
+``j`` is the node's value in lane (trial) ``j``; the sensors, moves and scores are the same for every
+scheme, and only the update step is done here (:func:`scheme_update`).  Under the schemes of
+:mod:`sim.update` every trial has its own random order, picks and flips:
 
-* ``random_order``: ``N`` positions per control step, lane ``j`` updating node ``order[g, t, p]`` at
-  position ``p`` (clamped nodes skipped);
-* ``random_node`` / ``count``: ``M`` positions (slots), node ``free[(picks[g, t, s] * F) >> 32]``;
-* ``synchronous`` with flips: the bit-sliced synchronous update, then the flip words XORed in.
+* ``synchronous`` with flips (``noisy:P``): the bit-sliced synchronous update, then one *flip word* per
+  node XORed in (bit ``j``: trial ``j``'s draw);
+* ``random_order``, ``random_node``, ``count`` with up to 64 nodes (:func:`_lane_by_lane`): the words are
+  turned into one integer per lane (bit ``i`` = node ``i``), each lane's node updates are done one after
+  the other on that integer (a row is three shifts and masks, the table one load), in the order of
+  :func:`sim.update.scheme_step`, and the lanes go back into words.  The flags "every free node has
+  K = 3" and "track reads" are passed as constants, so that numba compiles one loop for each (as runtime
+  flags each made the loop about 2 x slower);
+* the same modes with more than 64 nodes: one *update position* at a time for all lanes -- the lanes are
+  sorted by the node they update there (a pick mask per node), every node with a non-empty mask is
+  evaluated on the current words (:func:`sim.primitives.tree3` / :func:`sim.primitives.node_value`), its
+  flip word applied, and the result written in the lanes of its mask only (``(value & mask) | (word &
+  ~mask)``).  The masks of one position are disjoint, so a lane sees exactly its own trial's sequential
+  updates.
 
-Flips (probabilistic BN) are words too: bit ``j`` of the flip word of node ``i`` (or of slot ``s``) is
-the trial's draw.  The order of operations per lane is that of :func:`sim.update.scheme_step`, so the
-kernel equals the reference runner bit for bit (``tests/sim/test_update.py``).  Read tracking records,
-per node update, the entry each lane of its mask read (exact for the shortcut "a flip of an entry no
-trial read changes nothing": the draws do not depend on the network).
+Every form equals the reference runner bit for bit (``tests/sim/test_update.py``).  Read tracking
+records, per node update, the entry each lane read (exact for the shortcut "a flip of an entry no trial
+read changes nothing": the draws do not depend on the network).
 """
 
 from __future__ import annotations
