@@ -4,7 +4,10 @@ Trials run in lock-step in groups of up to 64: the BN state is *bit-sliced*, one
 node whose bit ``j`` is that node's value in trial ``j``, so one synchronous update of every trial
 costs ``2**k - 1`` word-wide multiplexers per node.  Sensors and kinematics are per trial and call
 the physics functions of :mod:`sim.world`, compiled here from the same source the reference runs,
-so both runners do identical floating-point work and agree bit for bit (tests check it).
+so both runners do identical floating-point work and agree bit for bit (tests check it).  Under an
+update scheme other than the paper's (a batch with ``draws``, :mod:`sim.update`) only the update step
+differs: :func:`sim.update_kernel.scheme_update` (the synchronous default passes ``None`` for the draws,
+and numba compiles its specialisation without the scheme code).
 
 Two entry points share one loop:
 

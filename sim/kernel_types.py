@@ -1,8 +1,8 @@
 """The batch kernels' data types and call helpers: the network in the kernel's form, an evaluation's
 result, the records a compiled run fills, and how a compiled function is entered and interrupted.
 
-Shared by :mod:`sim.kernel` (bit-sliced, synchronous), :mod:`sim.update_kernel` (other update schemes),
-:mod:`sim.incremental` and the task kernels, so that none of them imports another's module.
+Shared by :mod:`sim.kernel` (bit-sliced; every update scheme), :mod:`sim.incremental` and the task
+kernels, so that none of them imports another's module.
 """
 
 from __future__ import annotations

@@ -1,15 +1,15 @@
 """The compiled primitives every kernel shares (numba): physics, sensors, update, score, and their records.
 
 One set of compiled functions, used by the bit-sliced kernel (:mod:`sim.kernel`), the incremental
-re-simulation (:mod:`sim.incremental`), the per-trial kernel of the update schemes
-(:mod:`sim.update_kernel`) and the obstacle task's kernel (:mod:`sim.tasks.obstacles_kernel`):
+re-simulation (:mod:`sim.incremental`), the update of the other schemes (:mod:`sim.update_kernel`) and
+the obstacle task's kernel (:mod:`sim.tasks.obstacles_kernel`):
 
 * the physics of :mod:`sim.world` (the very functions the reference runner calls, compiled here);
 * :func:`drive` (one move, the pivot constants looked up or computed), :func:`sense_light` (the light
   sector, with the sensor noise), :func:`advance_phase` (the clap phase and the sound bit),
   :func:`score` (the paper's score rule);
-* the bit-sliced synchronous :func:`update` and the read tracking :func:`track_reads` /
-  :func:`flush_reads`;
+* the bit-sliced synchronous :func:`update` (one node: :func:`tree3`, :func:`node_value`) and the read
+  tracking :func:`track_reads` / :func:`track_node` / :func:`flush_reads`;
 * *lane* loops over the structure-of-arrays state of up to 64 trials (``xs, ys, ths, cs, sn``: one
   float array per pose component, lane ``j`` = bit ``j`` of the state words): :func:`lane_sectors`,
   :func:`light_words`, :func:`lane_wheels`, :func:`lane_moves`.  Each is a plain loop of straight-line
