@@ -159,9 +159,11 @@ def scheme_table(cross: pd.DataFrame, *, baseline: str = "synchronous") -> pd.Da
     finished (``pairs``): ``paired_mcnemar_p`` on the successes (``only_design`` / ``only_baseline``: the
     discordant runs), and the Wilcoxon signed-rank test (scipy, two-sided, exact for fewer than 50 pairs
     without ties) of the median test errors, with ``median_diff``, the median of the paired differences
-    (design minus baseline; > 0: worse than the baseline).
+    (design minus baseline; > 0: worse than the baseline).  On the diagonal (a scheme tested as designed) the
+    same tests, prefixed ``asdesigned_``, compare with the baseline tested as designed: designing and running
+    under the scheme against designing and running under the baseline.
     """
-    from scipy.stats import fisher_exact, wilcoxon
+    from scipy.stats import fisher_exact
 
     from design.stats import count_ci, mcnemar
 
@@ -171,19 +173,16 @@ def scheme_table(cross: pd.DataFrame, *, baseline: str = "synchronous") -> pd.Da
         k, n = int(g["success"].sum()), len(g)
         lo, hi = count_ci(k, n)
         base = cross[(cross["design"] == baseline) & (cross["test"] == t)]
-        paired = {"pairs": 0, "only_design": 0, "only_baseline": 0, "paired_mcnemar_p": nan, "median_diff": nan, "wilcoxon_p": nan}
+        paired = _paired(g, None, "")
+        vs_base_as_designed = _paired(g, None, "asdesigned_")
         if d == baseline or base.empty:
             p = nan
         else:
             kb, nb = int(base["success"].sum()), len(base)
             p = float(fisher_exact([[k, n - k], [kb, nb - kb]]).pvalue)
-            both = g.merge(base, on="run", how="inner", suffixes=("", "_base"))
-            sd, sb = both["success"].to_numpy(dtype=bool), both["success_base"].to_numpy(dtype=bool)
-            diff = (both["test_median"] - both["test_median_base"]).to_numpy(dtype=float)
-            od, ob = int((sd & ~sb).sum()), int((sb & ~sd).sum())
-            paired = {"pairs": len(both), "only_design": od, "only_baseline": ob, "paired_mcnemar_p": mcnemar(od, ob),
-                      "median_diff": float(np.median(diff)) if diff.size else nan,
-                      "wilcoxon_p": float(wilcoxon(diff).pvalue) if np.any(diff != 0) else (1.0 if diff.size else nan)}
+            paired = _paired(g, base, "")
+            if d == t:  # designed and run under d, against designed and run under the baseline
+                vs_base_as_designed = _paired(g, cross[(cross["design"] == baseline) & (cross["test"] == baseline)], "asdesigned_")
         own = cross[(cross["design"] == d) & (cross["test"] == d)].set_index("run")["success"]
         here = g.set_index("run")["success"].to_numpy(dtype=bool)
         as_designed = own.reindex(g["run"]).fillna(False).to_numpy(dtype=bool)
@@ -193,8 +192,28 @@ def scheme_table(cross: pd.DataFrame, *, baseline: str = "synchronous") -> pd.Da
                      "ci_low": lo, "ci_high": hi, "good": int(g["good"].sum()), "phototaxis_only": int(g["phototaxis_only"].sum()),
                      "median_test": float(g["test_median"].median()), "fisher_p": p,
                      "successful_as_designed": int(own.sum()), "kept": kept, "gained": gained,
-                     "mcnemar_p": mcnemar(lost, gained), **paired})
+                     "mcnemar_p": mcnemar(lost, gained), **paired, **vs_base_as_designed})
     return pd.DataFrame(rows)
+
+
+def _paired(g: pd.DataFrame, base: pd.DataFrame | None, prefix: str) -> dict:
+    """Runs of ``g`` against the same runs of ``base`` (by run number): discordant successes with the exact
+    McNemar test, the median paired difference of the median test errors with the Wilcoxon signed-rank test."""
+    from scipy.stats import wilcoxon
+
+    from design.stats import mcnemar
+
+    nan = float("nan")
+    keys = ["pairs", "only_design", "only_baseline", "paired_mcnemar_p", "median_diff", "wilcoxon_p"]
+    if base is None or base.empty:
+        return dict(zip([prefix + k for k in keys], [0, 0, 0, nan, nan, nan]))
+    both = g.merge(base, on="run", how="inner", suffixes=("", "_base"))
+    sd, sb = both["success"].to_numpy(dtype=bool), both["success_base"].to_numpy(dtype=bool)
+    diff = (both["test_median"] - both["test_median_base"]).to_numpy(dtype=float)
+    od, ob = int((sd & ~sb).sum()), int((sb & ~sd).sum())
+    values = [len(both), od, ob, mcnemar(od, ob), float(np.median(diff)) if diff.size else nan,
+              float(wilcoxon(diff).pvalue) if np.any(diff != 0) else (1.0 if diff.size else nan)]
+    return dict(zip([prefix + k for k in keys], values))
 
 
 def compare_schemes(

@@ -84,3 +84,28 @@ def test_design_schemes_are_also_compared_with_the_baseline_paired_by_run():
 
     line = SchemeComparison(df, scheme_table(df), None).markdown().splitlines()[3]
     assert f"| 1 / 1, 1.000 | {np.median(diff):+.3f}, {wilcoxon(diff).pvalue:.3f} |" in line
+
+
+def test_a_scheme_as_designed_is_compared_with_the_baseline_as_designed():
+    import numpy as np
+    from scipy.stats import wilcoxon
+
+    rows = []
+    sync_sync = [0.10, 0.20, 0.30, 0.40]
+    sync_ro = [0.50, 0.60, 0.55, 0.45]
+    ro_ro = [0.30, 0.15, 0.50, 0.35]
+    for r in range(4):
+        rows += [("synchronous", r, "synchronous", sync_sync[r]), ("synchronous", r, "random-order", sync_ro[r]),
+                 ("random-order", r, "random-order", ro_ro[r])]
+    df = pd.DataFrame([{"design": d, "run": r, "test": t, "test_median": m, "success": m < 0.25, "train_median": 0.1,
+                        "test_mean": m, "good": False, "phototaxis_only": False, "behaviour": ""} for d, r, t, m in rows])
+    t = scheme_table(df).set_index(["design", "test"])
+    ro = t.loc[("random-order", "random-order")]
+    # against the synchronous design tested under random order (same test scheme) ...
+    assert (ro["only_design"], ro["only_baseline"]) == (1, 0)
+    assert ro["wilcoxon_p"] == pytest.approx(wilcoxon(np.array(ro_ro) - sync_ro).pvalue)
+    # ... and against the synchronous design tested as designed
+    d = np.array(ro_ro) - sync_sync
+    assert (ro["asdesigned_pairs"], ro["asdesigned_only_design"], ro["asdesigned_only_baseline"]) == (4, 0, 1)  # run 0: sync only
+    assert ro["asdesigned_median_diff"] == pytest.approx(np.median(d)) and ro["asdesigned_wilcoxon_p"] == pytest.approx(wilcoxon(d).pvalue)
+    assert t.loc[("synchronous", "random-order")]["asdesigned_pairs"] == 0
