@@ -26,7 +26,7 @@ from sim.coupling import LIGHT_CODES, Coupling
 from sim.network import BooleanNetwork
 from sim.network_io import load_network
 from sim.task import TaskConfig
-from sim.update import UpdateScheme
+from sim.update import MODES, UpdateScheme
 from sim.world import WorldConfig
 
 __all__ = ["ControllerModel", "load_for_export", "coupling_of", "render", "template"]
@@ -100,8 +100,6 @@ class ControllerModel:
 
     def scheme_values(self) -> dict[str, str]:
         """The update scheme's placeholders (see the C header's BN_UPDATE_MODE ... BN_HAS_DRAWS)."""
-        from sim.update import MODES
-
         u, free = self.update, self.free_nodes
         updates = u.updates_per_step(len(free)) if u.mode in ("random_node", "count") else 1
         n_flips = (self.n if u.per_node else updates) if u.flip > 0 else 1
