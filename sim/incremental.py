@@ -252,8 +252,11 @@ def _resim(node, row, net, is_input, W, tr, P, R, S, use_bound, bound_total):  #
                 i = free[fi]
                 diff |= words[i] ^ R.words[t - 1, i]
             same = np.uint64(0)
-            if pr.popcount(active) <= SPARSE:
-                a = active & ~diff
+            cand = active & ~diff  # lanes whose state is back on the stored one: only their poses can match
+            if cand == 0:
+                pass
+            elif pr.popcount(active) <= SPARSE:
+                a = cand
                 while a:
                     j, bit = _lowest_lane(a)
                     a ^= bit
