@@ -30,6 +30,7 @@ from sim.tasks.api import Sensor, Task, register
 from sim.tasks.obstacle_world import ObstacleArena, collides, prox_bits
 from sim.trace import SensorTrace, Trace
 from sim.trials import TrialBatch, TrialSpec, batch_of, make_trials, noise_arrays
+from sim.update import scheme_step, trial_draws
 from sim.world import WorldConfig, heading_vector, move_cs, pivot_constants, turn
 
 if TYPE_CHECKING:
@@ -119,10 +120,9 @@ class Obstacles(Task):
 
     # ------------------------------------------------------------------ runners
     def simulate(self, net: BooleanNetwork, specs: Sequence[TrialSpec] | TrialBatch, *, update=None) -> Trace:
-        """Every trial with the compiled kernel (:mod:`sim.tasks.obstacles_kernel`)."""
-        _synchronous_only(update)
-        batch = specs if isinstance(specs, TrialBatch) else self.batch(specs, net.n)
-        _synchronous_only(batch)
+        """Every trial with the compiled kernel (:mod:`sim.tasks.obstacles_kernel`); ``update`` (a
+        :class:`sim.update.UpdateScheme`, default synchronous) applies to a list of specs, a batch carries its own."""
+        batch = specs if isinstance(specs, TrialBatch) else self.batch(specs, net.n, update)
         from sim.tasks.obstacles_kernel import run_obstacles
 
         kn = self.kernel_network(net)
@@ -140,7 +140,6 @@ class Obstacles(Task):
         from sim.kernel import Evaluation
         from sim.tasks.obstacles_kernel import run_obstacles
 
-        _synchronous_only(batch)
         sums, simulated, rejected, reads, _ = run_obstacles(kn, batch, self, record=False, track=track_reads, bound=bound,
                                                             trials=trials, known_lb=known_lb)
         errors = None if (rejected or trials is not None) else errors_from_sums(sums, batch.coef)
@@ -150,10 +149,10 @@ class Obstacles(Task):
         """The readable reference: one trial, one step at a time, with :meth:`BooleanNetwork.step`.
 
         Each step: perturb (if it is the step), read the 8 proximity bits at the pose, clamp them,
-        update the other nodes synchronously, read the wheels of the new state, try the move, keep it
-        unless the body would overlap a wall or an obstacle, score.
+        update the other nodes (synchronously, or under ``update``: :func:`sim.update.scheme_step` with the
+        trial's draws), read the wheels of the new state, try the move, keep it unless the body would overlap
+        a wall or an obstacle, score.
         """
-        _synchronous_only(update)
         w, a, cp = self.world, self.arena, self.coupling
         self.coupling.check(net.n)
         T, N, n = self.trials.steps, net.n, len(specs)
@@ -174,6 +173,7 @@ class Obstacles(Task):
             c, s = heading_vector(theta)
             state = np.array(spec.state0, dtype=bool)
             bits = np.zeros(8, dtype=np.uint8)
+            draws = None if update is None or update.is_default else trial_draws(spec.noise_seed, T, N, update)
             for t in range(1, T + 1):
                 if t == spec.perturb_step:
                     theta = turn(theta, spec.perturb_angle)
@@ -181,7 +181,8 @@ class Obstacles(Task):
                 pose[j, t - 1] = (x, y, theta)
                 near = prox_bits(x, y, c, s, sens, a.sensor_offset, a.prox_range, w.arena_size, boxes, cyls, bits) > 0
                 sensors[j, t - 1] = bits
-                state = net.step(state, dict(zip(cp.prox, (int(b) for b in bits))))
+                clamped = dict(zip(cp.prox, (int(b) for b in bits)))
+                state = net.step(state, clamped) if draws is None else scheme_step(net, state, clamped, draws, t - 1)
                 lft, rgt = int(state[cp.left]), int(state[cp.right])
                 vl = w.speed * factor[t - 1, 0] if lft else 0.0
                 vr = w.speed * factor[t - 1, 1] if rgt else 0.0
@@ -200,17 +201,6 @@ class Obstacles(Task):
         return SensorTrace(states, pose, zeros, zeros.copy(), left, right, score, final, errors_from_sums(sums, coef), sensors)
 
     def batch(self, specs: Sequence[TrialSpec], n_nodes: int | None = None, update=None) -> TrialBatch:
-        """Pack specs for the kernel (synchronous update only)."""
-        _synchronous_only(update)
-        return batch_of(specs, self.trials.steps, self.world, self.trials.alpha, n_nodes)
+        """Pack specs for the kernel (``update``: a :class:`sim.update.UpdateScheme`, default synchronous)."""
+        return batch_of(specs, self.trials.steps, self.world, self.trials.alpha, n_nodes, update=update)
 
-
-def _synchronous_only(x) -> None:
-    """The obstacles task runs the paper's synchronous, deterministic update only (``x``: a scheme or a batch)."""
-    scheme = getattr(x, "draws", x) if isinstance(x, TrialBatch) else x
-    if isinstance(x, TrialBatch):
-        if x.draws is not None:
-            raise ParameterError("The obstacles task runs only the synchronous, deterministic update; this batch carries update draws.")
-        return
-    if scheme is not None and not scheme.is_default:
-        raise ParameterError(f"The obstacles task runs only the synchronous, deterministic update; got '{scheme}'.")

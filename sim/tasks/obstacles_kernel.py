@@ -1,7 +1,8 @@
 """The compiled batch kernel of the ``obstacles`` task (numba), bit for bit its reference runner.
 
 The same bit-sliced lock-step loop as :mod:`sim.kernel` (64 trials a word, with the shared compiled
-primitives of :mod:`sim.primitives`: the synchronous update, the read tracking, the move), with the
+primitives of :mod:`sim.primitives`: the synchronous update, the read tracking, the move, and every update
+scheme of :mod:`sim.update` through :func:`sim.update_kernel.scheme_update`), with the
 obstacle world's sensors and collisions: the physics functions of :mod:`sim.tasks.obstacle_world`,
 compiled here from the very source the reference runs.
 """
@@ -14,11 +15,13 @@ from collections import namedtuple
 import numba
 import numpy as np
 
+from logs.errors import ParameterError
 from sim import primitives as pr
 from sim.kernel import BOUND_MARGIN, KernelNetwork, Options, interruptible
 from sim.primitives import FULL as _FULL
 from sim.tasks import obstacle_world as _ow
 from sim.trials import TrialBatch
+from sim.update_kernel import draws_record, scheme_update
 
 __all__ = ["run_obstacles"]
 
@@ -37,7 +40,7 @@ Record.__doc__ = """What the kernel records (``on``), arrays of shape (n, T, ...
 
 
 @numba.njit(cache=True, nogil=True)
-def _run(net, A, tr, P, rec, opt, T):  # pragma: no cover - compiled
+def _run(net, A, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
     regs, kdeg, tabs, free = net
     sel = opt.sel
     n = sel.size
@@ -51,6 +54,7 @@ def _run(net, A, tr, P, rec, opt, T):  # pragma: no cover - compiled
     mt = np.zeros(1 << K, dtype=np.uint64)
     words = np.zeros(N, dtype=np.uint64)
     new = np.zeros(N, dtype=np.uint64)
+    pm = np.zeros(N, dtype=np.uint64)  # scratch of the update schemes (sim.update_kernel)
     xs = np.zeros(64)
     ys = np.zeros(64)
     ths = np.zeros(64)
@@ -100,12 +104,15 @@ def _run(net, A, tr, P, rec, opt, T):  # pragma: no cover - compiled
                     rec.pose[g, t - 1, 4] = sn[j]
                     for b in range(M):
                         rec.sensors[g, t - 1, b] = bits[b]
-            # 2. synchronous update of the free nodes from the clamped state
-            pr.update(words, new, regs, kdeg, masks, free, buf)
-            if opt.track:
-                pr.track_reads(words, regs, kdeg, free, valid, mt, acc)
-            for i in range(N):
-                words[i] = new[i]
+            # 2. the update of the free nodes from the clamped state: synchronous (default), or the scheme's
+            if D is None:  # (numba prunes the branch not taken, as in sim.kernel)
+                pr.update(words, new, regs, kdeg, masks, free, buf)
+                if opt.track:
+                    pr.track_reads(words, regs, kdeg, free, valid, mt, acc)
+                for i in range(N):
+                    words[i] = new[i]
+            else:
+                scheme_update(words, new, net, masks, buf, mt, pm, acc, opt.track, D, sel, c0, m, valid, t)
             # 3. outputs drive the wheels; 4. move unless it collides, and score
             wl = words[A.left]
             wr = words[A.right]
@@ -147,6 +154,9 @@ def run_obstacles(kn: KernelNetwork, batch: TrialBatch, task, *, record: bool, t
     records ``(states, pose, sensors, left, right, score, final)``."""
     world, arena, coupling = task.world, task.arena, task.coupling
     n, T, N = batch.n, batch.steps, kn.n
+    d = batch.draws
+    if d is not None and (d.order.size and d.order.shape[2] != N or d.flips.size and d.scheme.per_node and d.flips.shape[2] != N):
+        raise ParameterError(f"The batch's update draws are for {d.order.shape[2] or d.flips.shape[2]} nodes; the network has {N}.")
     shape = (n, T) if record else (0, 0)
     r_states = np.zeros((n, T, N) if record else (0, 0, 0), dtype=np.uint8)
     r_pose = np.zeros((n, T, 5) if record else (0, 0, 0))
@@ -160,7 +170,7 @@ def run_obstacles(kn: KernelNetwork, batch: TrialBatch, task, *, record: bool, t
               float(arena.prox_range))
     sums, simulated, rejected = interruptible(
         _run, pr.net_arrays(kn), A, pr.trial_arrays(batch), pr.physics(world, walls=False, noisy=world.actuator_noise > 0.0),
-        Record(record, r_states, r_pose, r_sensors, r_left, r_right, r_score, r_final),
+        None if d is None else draws_record(d), Record(record, r_states, r_pose, r_sensors, r_left, r_right, r_score, r_final),
         Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), T,
     )
     return sums, simulated, rejected, reads, (r_states, r_pose, r_sensors, r_left, r_right, r_score, r_final)

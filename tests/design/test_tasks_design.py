@@ -93,3 +93,18 @@ def test_task_in_a_config_file(tmp_path):
         DesignConfig(task="maze")
     assert get_task("obstacles", c2.task_def().params()) == c2.task_def()
     assert Phase(iterations=3, task=c.test_task).task.n_claps == 0
+
+
+def test_obstacle_design_under_random_order_is_exact_and_judged_under_its_scheme():
+    from sim.update import UpdateScheme
+
+    c = small(iterations=60, steps=80, n_train=5, update=UpdateScheme.parse("random-order"))
+    a = run_descent(c, 3)
+    b = run_descent(c.replace(shortcuts=False), 3)  # the read-set shortcut and the bound are exact under the scheme too
+    assert np.array_equal(a.history[["node", "row", "accepted", "current_error"]], b.history[["node", "row", "accepted", "current_error"]])
+    assert a.network == b.network and a.steps_simulated < b.steps_simulated
+    sets = make_sets(c.test_task, c.n_nodes, c.set_seed, c.n_train, 0, task_def=c.task_def())
+    ref = c.task_def().reference(a.network, list(sets.train), update=c.update)
+    assert float(np.mean(ref.errors)) == a.error
+    # the scheme is what the search judged: the same network's trials run otherwise under the synchronous update
+    assert not ref.equals(c.task_def().reference(a.network, list(sets.train)))

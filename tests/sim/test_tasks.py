@@ -206,3 +206,35 @@ def test_recording_stores_the_task_and_reruns_from_the_file_alone(tmp_path, name
         assert np.array_equal(np.stack([sens[f"prox{i}"] for i in range(1, 9)], axis=1), tr.sensors.reshape(-1, 8))
     else:
         assert sens is None and not hasattr(tr, "sensors")
+
+
+@pytest.mark.parametrize("scheme", ["noisy:0.05", "random-order", "random-node", "count:5", "random-order+flip:0.02"])
+def test_obstacles_reference_equals_kernel_under_every_update_scheme(scheme):
+    from sim.update import UpdateScheme
+
+    u = UpdateScheme.parse(scheme)
+    t = small_obstacles(80, perturb=True).replace(world=WorldConfig(actuator_noise=0.1))
+    net = random_network(14, 3, rng=7)
+    specs = t.make_trials(9, 14, 3)
+    ref, ker = t.reference(net, specs, update=u), t.simulate(net, specs, update=u)
+    assert ref.equals(ker)
+    # the scheme is what the run follows: not the synchronous trajectory
+    assert not ker.equals(t.simulate(net, specs))
+
+
+def test_obstacles_evaluate_under_a_scheme_reads_and_bound():
+    from sim.update import UpdateScheme
+
+    t = small_obstacles(100)
+    net = random_network(16, 3, rng=2)
+    specs = t.make_trials(8, 16, 2)
+    u = UpdateScheme.parse("random-order")
+    kn, batch = t.kernel_network(net), t.batch(specs, 16, update=u)
+    ev = t.evaluate(kn, batch, track_reads=True)
+    assert np.array_equal(ev.errors, t.reference(net, specs, update=u).errors)
+    unread = [(i, r) for i in kn.free for r in range(1 << kn.k[i]) if not ev.reads_any[i, r]]
+    for i, r in unread[:4]:  # a flip of an entry no trial read changes nothing, under the scheme's draws too
+        assert np.array_equal(t.simulate(net.flipped(int(i), r), specs, update=u).errors, ev.errors)
+    assert not t.evaluate(kn, batch, bound=ev.mean_error).rejected
+    with pytest.raises(ParameterError, match="update draws are for 16 nodes; the network has 14"):
+        t.evaluate(t.kernel_network(random_network(14, 3, rng=0)), batch)
