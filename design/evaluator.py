@@ -99,8 +99,8 @@ class FlipEvaluator:
         """Switch to a new training batch (a phase change) and re-evaluate the current network."""
         self.batch = batch
         self._ref = None
-        # the incremental re-simulation is bit-sliced (synchronous, deterministic update only)
-        if self.shortcuts and self._incremental and batch.n <= inc.MAX_TRIALS and batch.draws is None:
+        # the incremental re-simulation replays the synchronous update (with or without flips: inc.supports)
+        if self.shortcuts and self._incremental and inc.supports(batch):
             self._reference()
             self.trial_errors = errors_from_sums(self._ref.sums, batch.coef)
             self.error = float(np.mean(self.trial_errors))
@@ -161,8 +161,8 @@ class FlipEvaluator:
 
     @property
     def speculation_width(self) -> int:
-        """How many flips :meth:`propose_flips` evaluates in one pass (0: it cannot, no incremental reference)."""
-        return inc.max_candidates(self.batch.n) if self._ref is not None else 0
+        """How many flips :meth:`propose_flips` evaluates in one pass (0: it cannot: no incremental reference, or update flips)."""
+        return inc.max_candidates(self.batch.n) if self._ref is not None and self._ref.flipw is None else 0
 
     def propose_flips(self, cands, thresholds) -> list[tuple[int, float]]:
         """Evaluate the flips ``cands`` (``(node, row)`` pairs, at most :attr:`speculation_width`) in one pass,

@@ -35,7 +35,7 @@ from sim.primitives import FULL as _FULL
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
 
-__all__ = ["Reference", "record_reference", "resimulate", "commit", "Resimulation", "MAX_TRIALS"]
+__all__ = ["Reference", "record_reference", "resimulate", "commit", "Resimulation", "MAX_TRIALS", "supports", "flip_words"]
 
 MAX_TRIALS = 64
 """At most one 64-bit word of trials."""
@@ -77,6 +77,8 @@ class Reference:
     entry: tuple | None = None
     """(key, records, entry point) of :func:`resimulate`'s compiled call, built on its first call (the records of
     the network, masks and scratch arrays it was given, and :func:`sim.kernel.entry_point` for their types)."""
+    flipw: np.ndarray | None = None
+    """The batch's update flips as words (:func:`flip_words`), or None (the deterministic update)."""
 
 
 _RefArrays = namedtuple("_RefArrays", ["words", "pose", "score", "sums", "zcum", "phase", "odd", "sound", "perturbed"])
@@ -139,11 +141,33 @@ def _schedule(batch: TrialBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     return phase, word(phase % 2 == 1), word(sound), word(perturbed)
 
 
+def supports(batch: TrialBatch) -> bool:
+    """Whether the incremental re-simulation handles ``batch``: at most :data:`MAX_TRIALS` trials, updated
+    synchronously, with or without flips (``noisy:P``: the flips are drawn in advance, independent of the
+    network, and a node's update reads the state of the step before, as without them)."""
+    return batch.n <= MAX_TRIALS and (batch.draws is None or batch.draws.scheme.mode == "synchronous")
+
+
+def flip_words(batch: TrialBatch, n_nodes: int) -> np.ndarray | None:
+    """The batch's update flips as words, shape (T + 1, N), uint64 (bit j of ``[t, i]``: trial j's update of node i at
+    step t is negated; row 0 unused), or None without flips."""
+    d = batch.draws
+    if d is None or not d.flips.size:
+        return None
+    n, T = batch.n, batch.steps
+    lanes = np.uint64(1) << np.arange(n, dtype=np.uint64)
+    out = np.zeros((T + 1, n_nodes), dtype=np.uint64)
+    out[1:] = np.bitwise_or.reduce(d.flips.astype(np.uint64).transpose(1, 2, 0) * lanes, axis=2)
+    return out
+
+
 def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig) -> Reference:
     """Simulate every trial in full (with :mod:`sim.kernel`) and store the trajectories."""
     n, T, N = batch.n, batch.steps, kn.n
     if n > MAX_TRIALS:
         raise ParameterError(f"Incremental re-simulation handles at most {MAX_TRIALS} trials; got {n}.")
+    if not supports(batch):
+        raise ParameterError(f"Incremental re-simulation handles the synchronous update (with or without flips) only; got '{batch.draws.scheme}'.")
     sums, _, _, _, rec = _call(kn, batch, coupling, world, record=True, track=False, bound=None)
     r_states, r_pose, _, _, _, _, r_score, r_final = rec
     lanes = np.uint64(1) << np.arange(n, dtype=np.uint64)
@@ -161,7 +185,7 @@ def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, w
     is_input = np.zeros(kn.n, dtype=np.bool_)
     is_input[list(coupling.input_nodes)] = True
     records = (is_input, pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world))
-    return Reference(words, pose, score, sums, zcum, phase, odd, sound, perturbed, records)
+    return Reference(words, pose, score, sums, zcum, phase, odd, sound, perturbed, records, flipw=flip_words(batch, N))
 
 
 def new_scratch(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -170,7 +194,7 @@ def new_scratch(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
 
 
 @numba.njit(cache=True, nogil=True)
-def _resim(node, row, net, is_input, W, tr, P, R, S, use_bound, bound_total):  # pragma: no cover - compiled
+def _resim(node, row, net, is_input, W, tr, P, FW, R, S, use_bound, bound_total):  # pragma: no cover - compiled
     regs, kdeg, masks, free = net
     n = R.sums.shape[0]
     T = R.words.shape[0] - 1
@@ -338,8 +362,12 @@ def _resim(node, row, net, is_input, W, tr, P, R, S, use_bound, bound_total):  #
                 S.pose[t, 2, j] = ths[j]
                 S.pose[t, 3, j] = cs[j]
                 S.pose[t, 4, j] = sn[j]
-        # synchronous update (all lanes; only the active ones matter)
+        # synchronous update (all lanes; only the active ones matter), then the step's flips (noisy:P)
         pr.update(words, new, regs, kdeg, masks, free, buf)
+        if FW is not None:  # (a specialisation of its own: numba prunes this for None)
+            for fi in range(free.size):
+                i = free[fi]
+                new[i] ^= FW[t, i]
         for i in range(N):
             words[i] = new[i]
             S.words[t, i] = new[i]
@@ -428,7 +456,7 @@ def resimulate(
     is_input, wiring, trials, physics = ref.records  # those of (coupling, batch, world): record_reference built them
     key = (id(kn.regs), id(kn.k), id(kn.free), id(masks), id(scratch[0]))
     if ref.entry is None or ref.entry[0] != key:  # the same records and types on every call with this reference: build
-        rec = (pr.Net(kn.regs, kn.k, masks, kn.free), is_input, wiring, trials, physics, _ref_arrays(ref), _Scratch(*scratch))
+        rec = (pr.Net(kn.regs, kn.k, masks, kn.free), is_input, wiring, trials, physics, ref.flipw, _ref_arrays(ref), _Scratch(*scratch))
         ref.entry = (key, rec, None)  # them and dispatch once
     rec = ref.entry[1]
     args = (int(node), int(row), *rec, bound is not None, 0.0 if bound is None else float((bound + BOUND_MARGIN) * batch.n))
@@ -755,6 +783,8 @@ def resimulate_many(
     G = cands.shape[0]
     if not 1 <= G <= max_candidates(batch.n):
         raise ParameterError(f"One pass holds 1 to {max_candidates(batch.n)} candidates of {batch.n} trials; got {G}.")
+    if ref.flipw is not None:
+        raise ParameterError("Several candidates in one pass need the deterministic synchronous update; this reference has update flips.")
     scratch[3][:] = 0
     is_input, wiring, trials, physics = ref.records
     bt = np.zeros(G) if bounds is None else (np.asarray(bounds, dtype=np.float64) + BOUND_MARGIN) * batch.n

@@ -59,3 +59,25 @@ def test_config_files_take_the_scheme_as_text(tmp_path):
     t.write_text('update = "count:3+flip:0.01"\n')
     assert load_config(t).update == UpdateScheme(mode="count", updates=3, flip=0.01)
     assert update_from_meta({}) == UpdateScheme()  # recordings made before the schemes existed
+
+
+@pytest.mark.parametrize("scheme,incremental", [("noisy:0.02", True), ("synchronous", True), ("random-order", False), ("count:4", False)])
+def test_the_incremental_re_simulation_serves_the_synchronous_update_with_or_without_flips(scheme, incremental):
+    from design.evaluator import FlipEvaluator as Evaluator
+    from sim import Coupling, WorldConfig, batch_of, kernel_network, make_trials, random_network
+    from sim.task import TaskConfig
+
+    c, w, task = Coupling(), WorldConfig(), TaskConfig(steps=60, clap_range=(20, 30))
+    net = random_network(20, 3, rng=1).with_roles(inputs=c.input_nodes, outputs=c.output_nodes)
+    batch = batch_of(make_trials(6, task, 20, 3), 60, w, update=UpdateScheme.parse(scheme))
+    ev = Evaluator(kernel_network(net, c), c, w)
+    ev.set_batch(batch)
+    assert (ev._ref is not None) == incremental
+    assert ev.speculation_width == (10 if scheme == "synchronous" else 0)  # one pass of several candidates: no flips
+    assert ev.error == float(np.mean(mean_error_trials(net, batch)))
+
+
+def mean_error_trials(net, batch):
+    from sim import Coupling, WorldConfig, evaluate, kernel_network
+
+    return evaluate(kernel_network(net, Coupling()), batch, Coupling(), WorldConfig()).errors

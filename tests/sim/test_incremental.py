@@ -11,10 +11,10 @@ from sim.kernel import evaluate, kernel_network
 from logs.errors import ParameterError
 
 
-def _setup(seed, world, task, n_trials=30, k=3):
+def _setup(seed, world, task, n_trials=30, k=3, update=None):
     c = Coupling()
     net = random_network(20, k, rng=seed).with_roles(inputs=c.input_nodes, outputs=c.output_nodes)
-    batch = batch_of(make_trials(n_trials, task, 20, seed + 100), task.steps, world)
+    batch = batch_of(make_trials(n_trials, task, 20, seed + 100), task.steps, world, update=update)
     kn = kernel_network(net, c)
     kn = type(kn)(np.array(kn.regs), kn.k, np.array(kn.tables), kn.free)
     return c, batch, kn
@@ -25,12 +25,17 @@ CASES = [
     (6, WorldConfig(sensor_noise=0.1, actuator_noise=0.1), TaskConfig(steps=300, n_claps=2, clap_range=(50, 80)), 3),
     (7, WorldConfig(), TaskConfig(steps=200, n_claps=0, start_state="random"), 2),
     (8, WorldConfig(), TaskConfig(steps=150, clap_range=(70, 90)), 4),
+    (10, WorldConfig(), TaskConfig(steps=300, clap_range=(150, 200)), 3, "noisy:0.01"),  # synchronous with update flips
+    (11, WorldConfig(actuator_noise=0.1), TaskConfig(steps=200, clap_range=(80, 120)), 2, "noisy:0.05"),
 ]
 
 
-@pytest.mark.parametrize("seed,world,task,k", CASES)
-def test_resimulation_equals_full_evaluation(seed, world, task, k):
-    c, batch, kn = _setup(seed, world, task, k=k)
+@pytest.mark.parametrize("seed,world,task,k,update", [case + (None,) * (5 - len(case)) for case in CASES])
+def test_resimulation_equals_full_evaluation(seed, world, task, k, update):
+    from sim.update import UpdateScheme
+
+    c, batch, kn = _setup(seed, world, task, k=k, update=None if update is None else UpdateScheme.parse(update))
+    assert (ref_flips := inc.flip_words(batch, kn.n)) is None or ref_flips.any()
     ref = inc.record_reference(kn, batch, c, world)
     assert np.array_equal(ref.sums, evaluate(kn, batch, c, world).sums)
     masks, scratch = inc.table_masks(kn), inc.new_scratch(ref)
@@ -81,3 +86,17 @@ def test_more_than_64_trials_is_refused():
     c, batch, kn = _setup(1, WorldConfig(), TaskConfig(steps=20, clap_range=(5, 10)), n_trials=65)
     with pytest.raises(ParameterError, match="at most 64 trials; got 65"):
         inc.record_reference(kn, batch, c, WorldConfig())
+
+
+def test_asynchronous_schemes_and_speculation_with_flips_are_refused():
+    from sim.update import UpdateScheme
+
+    task = TaskConfig(steps=30, clap_range=(10, 15))
+    c, batch, kn = _setup(2, WorldConfig(), task, update=UpdateScheme.parse("random-order"))
+    assert not inc.supports(batch)
+    with pytest.raises(ParameterError, match="synchronous update \\(with or without flips\\) only; got 'random-order'"):
+        inc.record_reference(kn, batch, c, WorldConfig())
+    c, batch, kn = _setup(2, WorldConfig(), task, update=UpdateScheme.parse("noisy:0.1"))
+    ref = inc.record_reference(kn, batch, c, WorldConfig())
+    with pytest.raises(ParameterError, match="has update flips"):
+        inc.resimulate_many(kn, batch, ref, np.array([[int(kn.free[0]), 0]]), inc.table_masks(kn), inc.new_scratch_many(ref))
