@@ -99,8 +99,8 @@ class FlipEvaluator:
         """Switch to a new training batch (a phase change) and re-evaluate the current network."""
         self.batch = batch
         self._ref = None
-        # the incremental re-simulation replays the synchronous update (with or without flips: inc.supports)
-        if self.shortcuts and self._incremental and inc.supports(batch):
+        # the incremental re-simulation, where it pays (every scheme is exact: inc.supports; inc.worthwhile)
+        if self.shortcuts and self._incremental and inc.worthwhile(batch):
             self._reference()
             self.trial_errors = errors_from_sums(self._ref.sums, batch.coef)
             self.error = float(np.mean(self.trial_errors))
@@ -162,7 +162,7 @@ class FlipEvaluator:
     @property
     def speculation_width(self) -> int:
         """How many flips :meth:`propose_flips` evaluates in one pass (0: it cannot: no incremental reference, or update flips)."""
-        return inc.max_candidates(self.batch.n) if self._ref is not None and self._ref.flipw is None else 0
+        return inc.max_candidates(self.batch.n) if self._ref is not None and self.batch.draws is None else 0
 
     def propose_flips(self, cands, thresholds) -> list[tuple[int, float]]:
         """Evaluate the flips ``cands`` (``(node, row)`` pairs, at most :attr:`speculation_width`) in one pass,

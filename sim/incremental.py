@@ -33,9 +33,10 @@ from sim.coupling import Coupling
 from sim.kernel import BOUND_MARGIN, KernelNetwork, _call, entry_point, interruptible
 from sim.primitives import FULL as _FULL
 from sim.trials import TrialBatch
+from sim.update_kernel import draws_record, scheme_update
 from sim.world import WorldConfig
 
-__all__ = ["Reference", "record_reference", "resimulate", "commit", "Resimulation", "MAX_TRIALS", "supports", "flip_words"]
+__all__ = ["Reference", "record_reference", "resimulate", "commit", "Resimulation", "MAX_TRIALS", "MIN_UPDATES", "supports", "worthwhile", "flip_words"]
 
 MAX_TRIALS = 64
 """At most one 64-bit word of trials."""
@@ -79,10 +80,15 @@ class Reference:
     the network, masks and scratch arrays it was given, and :func:`sim.kernel.entry_point` for their types)."""
     flipw: np.ndarray | None = None
     """The batch's update flips as words (:func:`flip_words`), or None (the deterministic update)."""
+    draws: tuple | None = None
+    """Under an asynchronous scheme: the batch's draws (:func:`sim.update_kernel.draws_record`), else None."""
+    readw: np.ndarray | None = None
+    """Under an asynchronous scheme: shape (T + 1, N, 2**Kmax), uint64, the lanes that read each entry at each step
+    (which entry a node update reads depends there on the updates before it in the step), else None."""
 
 
-_RefArrays = namedtuple("_RefArrays", ["words", "pose", "score", "sums", "zcum", "phase", "odd", "sound", "perturbed"])
-_Scratch = namedtuple("_Scratch", ["words", "pose", "score", "active"])
+_RefArrays = namedtuple("_RefArrays", ["words", "pose", "score", "sums", "zcum", "phase", "odd", "sound", "perturbed", "readw"])
+_Scratch = namedtuple("_Scratch", ["words", "pose", "score", "active", "readw"])
 
 
 @dataclass
@@ -142,10 +148,30 @@ def _schedule(batch: TrialBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
 
 
 def supports(batch: TrialBatch) -> bool:
-    """Whether the incremental re-simulation handles ``batch``: at most :data:`MAX_TRIALS` trials, updated
-    synchronously, with or without flips (``noisy:P``: the flips are drawn in advance, independent of the
-    network, and a node's update reads the state of the step before, as without them)."""
-    return batch.n <= MAX_TRIALS and (batch.draws is None or batch.draws.scheme.mode == "synchronous")
+    """Whether the incremental re-simulation handles ``batch``: at most :data:`MAX_TRIALS` trials, under any update
+    scheme -- the draws of every scheme are fixed in advance and do not depend on the network, so a lane back on
+    the stored state and pose stays on the stored trajectory until its next read of the changed entry.  Under the
+    synchronous update (with or without flips) a step's reads follow from the state before it; under the other
+    schemes they are recorded with the reference (:attr:`Reference.readw`)."""
+    return batch.n <= MAX_TRIALS
+
+
+MIN_UPDATES = 5
+"""Under an asynchronous scheme the design loop re-simulates incrementally only with at least this many node
+updates per step (random order: every node; count:M: M): a 250 + 1000-iteration design run took 1.5 x less CPU
+time incrementally under random order and count:5, but 1.1 x more under random node and count:2, where the
+update is too cheap to outweigh the re-simulation's per-step costs (docs/performance.md)."""
+
+
+def worthwhile(batch: TrialBatch) -> bool:
+    """Whether the design loop should re-simulate ``batch`` incrementally (:func:`supports` it, and under an
+    asynchronous scheme with at least :data:`MIN_UPDATES` node updates per step)."""
+    d = batch.draws
+    if not supports(batch):
+        return False
+    if d is None or d.scheme.mode == "synchronous":
+        return True
+    return (d.order.shape[2] if d.scheme.mode == "random_order" else d.picks.shape[2]) >= MIN_UPDATES
 
 
 def flip_words(batch: TrialBatch, n_nodes: int) -> np.ndarray | None:
@@ -166,9 +192,9 @@ def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, w
     n, T, N = batch.n, batch.steps, kn.n
     if n > MAX_TRIALS:
         raise ParameterError(f"Incremental re-simulation handles at most {MAX_TRIALS} trials; got {n}.")
-    if not supports(batch):
-        raise ParameterError(f"Incremental re-simulation handles the synchronous update (with or without flips) only; got '{batch.draws.scheme}'.")
-    sums, _, _, _, rec = _call(kn, batch, coupling, world, record=True, track=False, bound=None)
+    asynchronous = batch.draws is not None and batch.draws.scheme.mode != "synchronous"
+    readw = np.zeros((T + 1, N, kn.tables.shape[1]), dtype=np.uint64) if asynchronous else None
+    sums, _, _, _, rec = _call(kn, batch, coupling, world, record=True, track=asynchronous, bound=None, step_reads=readw)
     r_states, r_pose, _, _, _, _, r_score, r_final = rec
     lanes = np.uint64(1) << np.arange(n, dtype=np.uint64)
     words = np.zeros((T + 1, N), dtype=np.uint64)
@@ -185,16 +211,21 @@ def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, w
     is_input = np.zeros(kn.n, dtype=np.bool_)
     is_input[list(coupling.input_nodes)] = True
     records = (is_input, pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world))
-    return Reference(words, pose, score, sums, zcum, phase, odd, sound, perturbed, records, flipw=flip_words(batch, N))
+    return Reference(words, pose, score, sums, zcum, phase, odd, sound, perturbed, records, flipw=flip_words(batch, N),
+                     draws=draws_record(batch.draws) if asynchronous else None, readw=readw)
 
 
 def new_scratch(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Scratch arrays for :func:`resimulate`: (words, pose, score, active mask per step)."""
-    return (np.zeros_like(ref.words), np.zeros_like(ref.pose), np.zeros_like(ref.score), np.zeros(ref.words.shape[0], dtype=np.uint64))
+    return (np.zeros_like(ref.words), np.zeros_like(ref.pose), np.zeros_like(ref.score), np.zeros(ref.words.shape[0], dtype=np.uint64),
+            _EMPTY_READS if ref.readw is None else np.zeros_like(ref.readw))
+
+
+_EMPTY_READS = np.zeros((0, 0, 0), dtype=np.uint64)
 
 
 @numba.njit(cache=True, nogil=True)
-def _resim(node, row, net, is_input, W, tr, P, FW, R, S, use_bound, bound_total):  # pragma: no cover - compiled
+def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bound_total):  # pragma: no cover - compiled
     regs, kdeg, masks, free = net
     n = R.sums.shape[0]
     T = R.words.shape[0] - 1
@@ -210,13 +241,16 @@ def _resim(node, row, net, is_input, W, tr, P, FW, R, S, use_bound, bound_total)
     frontier = np.full(n, T, dtype=np.int64)  # steps up to which each lane's candidate zeros are known
     for t in range(1, T + 1):
         m = valid
-        for jj in range(k):
-            r = regs[node, jj]
-            w = R.words[t, r] if is_input[r] else R.words[t - 1, r]
-            if (row >> (k - 1 - jj)) & 1:
-                m &= w
-            else:
-                m &= ~w
+        if D is None:  # synchronous: the entry a node reads follows from the state before the step
+            for jj in range(k):
+                r = regs[node, jj]
+                w = R.words[t, r] if is_input[r] else R.words[t - 1, r]
+                if (row >> (k - 1 - jj)) & 1:
+                    m &= w
+                else:
+                    m &= ~w
+        else:  # the other schemes: the reads recorded with the reference
+            m &= R.readw[t, node, row]
         reads[t] = m
         if m != 0:
             fresh = m & ~affected
@@ -248,6 +282,10 @@ def _resim(node, row, net, is_input, W, tr, P, FW, R, S, use_bound, bound_total)
     lwords = np.zeros(4, dtype=np.uint64)
     cv = pr.code_values(W.code)
     L = pr.lanes(n)
+    # the other update schemes (sim.update_kernel.scheme_update on the active lanes, reads tracked per step)
+    pm = np.zeros(N, dtype=np.uint64)
+    mt = np.zeros(masks.shape[1], dtype=np.uint64)
+    sel = np.arange(n)
     active = np.uint64(0)
     # lower bound of the sum of the candidate's errors: its zeros up to each lane's frontier
     lb = 0.0
@@ -362,15 +400,21 @@ def _resim(node, row, net, is_input, W, tr, P, FW, R, S, use_bound, bound_total)
                 S.pose[t, 2, j] = ths[j]
                 S.pose[t, 3, j] = cs[j]
                 S.pose[t, 4, j] = sn[j]
-        # synchronous update (all lanes; only the active ones matter), then the step's flips (noisy:P)
-        pr.update(words, new, regs, kdeg, masks, free, buf)
-        if FW is not None:  # (a specialisation of its own: numba prunes this for None)
-            for fi in range(free.size):
-                i = free[fi]
-                new[i] ^= FW[t, i]
-        for i in range(N):
-            words[i] = new[i]
-            S.words[t, i] = new[i]
+        if D is None:  # synchronous update (all lanes; only the active ones matter), then the step's flips (noisy:P)
+            pr.update(words, new, regs, kdeg, masks, free, buf)
+            if FW is not None:  # (a specialisation of its own: numba prunes this for None)
+                for fi in range(free.size):
+                    i = free[fi]
+                    new[i] ^= FW[t, i]
+            for i in range(N):
+                words[i] = new[i]
+                S.words[t, i] = new[i]
+        else:  # the scheme's update of the active lanes, in place, and the entries they read this step (into S.readw[t])
+            rt = S.readw[t]
+            rt[:, :] = 0
+            scheme_update(words, new, pr.Net(regs, kdeg, tabs, free), masks, buf, mt, pm, rt, True, D, sel, 0, n, active, t)
+            for i in range(N):
+                S.words[t, i] = words[i]
         # move and score
         pr.lane_wheels(words[W.left], words[W.right], n, lw, rw)
         pr.lane_bits(R.odd[t], n, par)
@@ -422,6 +466,10 @@ def _commit(first, last, S, R):  # pragma: no cover - compiled
         for i in range(N):
             R.words[t, i] = (R.words[t, i] & ~a) | (S.words[t, i] & a)
         R.score[t] = (R.score[t] & ~a) | (S.score[t] & a)
+        if S.readw.shape[0] > 0:
+            for i in range(N):
+                for r in range(S.readw.shape[2]):
+                    R.readw[t, i, r] = (R.readw[t, i, r] & ~a) | (S.readw[t, i, r] & a)
         b = a
         while b:
             j, bit = _lowest_lane(b)
@@ -434,7 +482,8 @@ def _commit(first, last, S, R):  # pragma: no cover - compiled
 
 
 def _ref_arrays(ref: Reference) -> _RefArrays:
-    return _RefArrays(ref.words, ref.pose, ref.score, ref.sums, ref.zcum, ref.phase, ref.odd, ref.sound, ref.perturbed)
+    return _RefArrays(ref.words, ref.pose, ref.score, ref.sums, ref.zcum, ref.phase, ref.odd, ref.sound, ref.perturbed,
+                      _EMPTY_READS if ref.readw is None else ref.readw)
 
 
 def table_masks(kn: KernelNetwork) -> np.ndarray:
@@ -454,9 +503,10 @@ def resimulate(
     """
     scratch[3][:] = 0
     is_input, wiring, trials, physics = ref.records  # those of (coupling, batch, world): record_reference built them
-    key = (id(kn.regs), id(kn.k), id(kn.free), id(masks), id(scratch[0]))
+    key = (id(kn.regs), id(kn.k), id(kn.free), id(kn.tables), id(masks), id(scratch[0]))
     if ref.entry is None or ref.entry[0] != key:  # the same records and types on every call with this reference: build
-        rec = (pr.Net(kn.regs, kn.k, masks, kn.free), is_input, wiring, trials, physics, ref.flipw, _ref_arrays(ref), _Scratch(*scratch))
+        rec = (pr.Net(kn.regs, kn.k, masks, kn.free), is_input, wiring, trials, physics, ref.flipw, ref.draws,
+               None if ref.draws is None else kn.tables, _ref_arrays(ref), _Scratch(*scratch))
         ref.entry = (key, rec, None)  # them and dispatch once
     rec = ref.entry[1]
     args = (int(node), int(row), *rec, bound is not None, 0.0 if bound is None else float((bound + BOUND_MARGIN) * batch.n))
@@ -490,7 +540,7 @@ def max_candidates(n: int) -> int:
 def new_scratch_many(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Scratch arrays for :func:`resimulate_many` (every lane of the word)."""
     T2 = ref.pose.shape[0]
-    return (np.zeros_like(ref.words), np.zeros((T2, 5, 64)), np.zeros_like(ref.score), np.zeros(ref.words.shape[0], dtype=np.uint64))
+    return (np.zeros_like(ref.words), np.zeros((T2, 5, 64)), np.zeros_like(ref.score), np.zeros(ref.words.shape[0], dtype=np.uint64), _EMPTY_READS)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -783,8 +833,8 @@ def resimulate_many(
     G = cands.shape[0]
     if not 1 <= G <= max_candidates(batch.n):
         raise ParameterError(f"One pass holds 1 to {max_candidates(batch.n)} candidates of {batch.n} trials; got {G}.")
-    if ref.flipw is not None:
-        raise ParameterError("Several candidates in one pass need the deterministic synchronous update; this reference has update flips.")
+    if ref.flipw is not None or ref.draws is not None:
+        raise ParameterError("Several candidates in one pass need the deterministic synchronous update; this reference has update draws.")
     scratch[3][:] = 0
     is_input, wiring, trials, physics = ref.records
     bt = np.zeros(G) if bounds is None else (np.asarray(bounds, dtype=np.float64) + BOUND_MARGIN) * batch.n

@@ -150,6 +150,11 @@ def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
                     words[i] = new[i]
             else:
                 scheme_update(words, new, net, masks, buf, mt, pm, acc, opt.track, D, sel, c0, m, valid, t)
+                if rec.readw.shape[0] > 0:  # the reads of this step alone (sim.incremental's reference)
+                    for i in range(N):
+                        for r in range(acc.shape[1]):
+                            rec.readw[t, i, r] = acc[i, r]
+                            acc[i, r] = 0
             # 3. outputs of the new state drive the wheels; 4. move and score
             pr.lane_wheels(words[W.left], words[W.right], m, lw, rw)
             if P.noisy:
@@ -193,6 +198,7 @@ def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
 def _call(
     kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig, *,
     record: bool, track: bool, bound: float | None, trials: np.ndarray | None = None, known_lb: float = 0.0,
+    step_reads: np.ndarray | None = None,
 ):
     n, T, N = batch.n, batch.steps, kn.n
     d = batch.draws
@@ -207,7 +213,8 @@ def _call(
     sel = np.arange(n, dtype=np.int64) if trials is None else np.asarray(trials, dtype=np.int64)
     sums, simulated, rejected = interruptible(
         _run, pr.net_arrays(kn), pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world), None if d is None else draws_record(d),
-        Record(record, r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final),
+        Record(record, r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final,
+               np.zeros((0, 0, 0), dtype=np.uint64) if step_reads is None else step_reads),
         Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), T,
     )
     return sums, simulated, rejected, reads, (r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final)

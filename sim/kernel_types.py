@@ -106,7 +106,8 @@ def interruptible(compiled, *args):
         raise
 
 
-Record = namedtuple("Record", ["on", "states", "pose", "sector", "sound", "left", "right", "score", "final"])
-Record.__doc__ = """What :func:`_run` records (``on``) into arrays of shape (n, T, ...) (empty when off)."""
+Record = namedtuple("Record", ["on", "states", "pose", "sector", "sound", "left", "right", "score", "final", "readw"])
+Record.__doc__ = """What :func:`_run` records (``on``) into arrays of shape (n, T, ...) (empty when off); ``readw`` (T + 1, N,
+2**Kmax) uint64, under an update scheme with read tracking: the lanes that read each entry at each step (else empty)."""
 Options = namedtuple("Options", ["sel", "track", "reads", "use_bound", "lb_start", "bound_total"])
 Options.__doc__ = """Which trials (``sel``), read tracking into ``reads``, early rejection at ``bound_total``."""

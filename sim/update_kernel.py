@@ -127,8 +127,10 @@ def _lane_by_lane(words, net, acc, track, D, sel, c0, m, valid, t, k3):  # pragm
         isfree |= np.uint64(1) << np.uint64(free[fi])
     one = np.uint64(1)
     for j in range(m):
-        g = sel[c0 + j]
         bit = one << np.uint64(j)
+        if not valid & bit:  # a lane outside valid keeps its state (sim.incremental: the inactive lanes)
+            continue
+        g = sel[c0 + j]
         s = st[j]
         if D.mode == 1:
             for p in range(D.order.shape[2]):

@@ -61,8 +61,8 @@ def test_config_files_take_the_scheme_as_text(tmp_path):
     assert update_from_meta({}) == UpdateScheme()  # recordings made before the schemes existed
 
 
-@pytest.mark.parametrize("scheme,incremental", [("noisy:0.02", True), ("synchronous", True), ("random-order", False), ("count:4", False)])
-def test_the_incremental_re_simulation_serves_the_synchronous_update_with_or_without_flips(scheme, incremental):
+@pytest.mark.parametrize("scheme", ["noisy:0.02", "synchronous", "random-order", "count:4", "count:5", "random-node+flip:0.05"])
+def test_the_incremental_re_simulation_serves_every_scheme(scheme):
     from design.evaluator import FlipEvaluator as Evaluator
     from sim import Coupling, WorldConfig, batch_of, kernel_network, make_trials, random_network
     from sim.task import TaskConfig
@@ -72,8 +72,13 @@ def test_the_incremental_re_simulation_serves_the_synchronous_update_with_or_wit
     batch = batch_of(make_trials(6, task, 20, 3), 60, w, update=UpdateScheme.parse(scheme))
     ev = Evaluator(kernel_network(net, c), c, w)
     ev.set_batch(batch)
-    assert (ev._ref is not None) == incremental
-    assert ev.speculation_width == (10 if scheme == "synchronous" else 0)  # one pass of several candidates: no flips
+    from sim import incremental as inc
+
+    assert inc.supports(batch)
+    uses = scheme in ("noisy:0.02", "synchronous", "random-order", "count:5")  # asynchronous: >= inc.MIN_UPDATES updates a step
+    assert (ev._ref is not None) == uses == inc.worthwhile(batch)
+    assert not uses or (ev._ref.readw is not None) == (scheme in ("random-order", "count:5"))
+    assert ev.speculation_width == (10 if scheme == "synchronous" else 0)  # several candidates in one pass: no draws
     assert ev.error == float(np.mean(mean_error_trials(net, batch)))
 
 

@@ -27,6 +27,9 @@ CASES = [
     (8, WorldConfig(), TaskConfig(steps=150, clap_range=(70, 90)), 4),
     (10, WorldConfig(), TaskConfig(steps=300, clap_range=(150, 200)), 3, "noisy:0.01"),  # synchronous with update flips
     (11, WorldConfig(actuator_noise=0.1), TaskConfig(steps=200, clap_range=(80, 120)), 2, "noisy:0.05"),
+    (12, WorldConfig(), TaskConfig(steps=200, clap_range=(80, 120)), 3, "random-order"),  # reads recorded per step
+    (13, WorldConfig(sensor_noise=0.05), TaskConfig(steps=150, clap_range=(60, 90)), 3, "random-node+flip:0.02"),
+    (14, WorldConfig(), TaskConfig(steps=150, n_claps=2, clap_range=(40, 70)), 2, "count:5"),
 ]
 
 
@@ -55,6 +58,8 @@ def test_resimulation_equals_full_evaluation(seed, world, task, k, update):
             assert np.array_equal(fresh.words, ref.words) and np.array_equal(fresh.pose, ref.pose)
             assert np.array_equal(fresh.score, ref.score) and np.array_equal(fresh.sums, ref.sums)
             assert np.allclose(fresh.zcum, ref.zcum, rtol=0, atol=1e-12)
+            assert (fresh.readw is None) == (update is None or "random" not in update and "count" not in update)
+            assert fresh.readw is None or np.array_equal(fresh.readw, ref.readw)  # the per-step reads merged too
         else:
             kn.tables[node, row] ^= 1
             masks[node, row] ^= inc._FULL
@@ -88,15 +93,13 @@ def test_more_than_64_trials_is_refused():
         inc.record_reference(kn, batch, c, WorldConfig())
 
 
-def test_asynchronous_schemes_and_speculation_with_flips_are_refused():
+def test_speculation_needs_the_deterministic_update():
     from sim.update import UpdateScheme
 
     task = TaskConfig(steps=30, clap_range=(10, 15))
-    c, batch, kn = _setup(2, WorldConfig(), task, update=UpdateScheme.parse("random-order"))
-    assert not inc.supports(batch)
-    with pytest.raises(ParameterError, match="synchronous update \\(with or without flips\\) only; got 'random-order'"):
-        inc.record_reference(kn, batch, c, WorldConfig())
-    c, batch, kn = _setup(2, WorldConfig(), task, update=UpdateScheme.parse("noisy:0.1"))
-    ref = inc.record_reference(kn, batch, c, WorldConfig())
-    with pytest.raises(ParameterError, match="has update flips"):
-        inc.resimulate_many(kn, batch, ref, np.array([[int(kn.free[0]), 0]]), inc.table_masks(kn), inc.new_scratch_many(ref))
+    for scheme in ("noisy:0.1", "random-order"):
+        c, batch, kn = _setup(2, WorldConfig(), task, update=UpdateScheme.parse(scheme))
+        assert inc.supports(batch)
+        ref = inc.record_reference(kn, batch, c, WorldConfig())
+        with pytest.raises(ParameterError, match="has update draws"):
+            inc.resimulate_many(kn, batch, ref, np.array([[int(kn.free[0]), 0]]), inc.table_masks(kn), inc.new_scratch_many(ref))
