@@ -117,6 +117,21 @@ def _lowest_lane(a):  # pragma: no cover - compiled
     return _DEBRUIJN_INDEX[(low * _DEBRUIJN) >> np.uint64(58)], low
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _stored_reads(words, regs, is_input, node, row, k, t, valid):  # pragma: no cover - compiled
+    """The lanes (of ``valid``) whose synchronous update of step ``t`` reads entry ``(node, row)`` on the stored
+    trajectory ``words`` (the free regulators' values of step ``t - 1``, the inputs' of step ``t``)."""
+    m = valid
+    for jj in range(k):
+        r = regs[node, jj]
+        w = words[t, r] if is_input[r] else words[t - 1, r]
+        if (row >> (k - 1 - jj)) & 1:
+            m &= w
+        else:
+            m &= ~w
+    return m
+
+
 @numba.njit(cache=True, nogil=True)
 def _zero_cum(score, phase, coef, out):  # pragma: no cover - compiled
     n = out.shape[0]
@@ -240,17 +255,10 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
     last_read = 0
     frontier = np.full(n, T, dtype=np.int64)  # steps up to which each lane's candidate zeros are known
     for t in range(1, T + 1):
-        m = valid
         if D is None:  # synchronous: the entry a node reads follows from the state before the step
-            for jj in range(k):
-                r = regs[node, jj]
-                w = R.words[t, r] if is_input[r] else R.words[t - 1, r]
-                if (row >> (k - 1 - jj)) & 1:
-                    m &= w
-                else:
-                    m &= ~w
+            m = _stored_reads(R.words, regs, is_input, node, row, k, t, valid)
         else:  # the other schemes: the reads recorded with the reference
-            m &= R.readw[t, node, row]
+            m = valid & R.readw[t, node, row]
         reads[t] = m
         if m != 0:
             fresh = m & ~affected
@@ -587,14 +595,7 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
         frontier[:] = T
         aff = np.uint64(0)
         for t in range(1, T + 1):
-            m = valid
-            for jj in range(k):
-                r = regs[node, jj]
-                w = R.words[t, r] if is_input[r] else R.words[t - 1, r]
-                if (row >> (k - 1 - jj)) & 1:
-                    m &= w
-                else:
-                    m &= ~w
+            m = _stored_reads(R.words, regs, is_input, node, row, k, t, valid)
             if m != 0:
                 reads[t] |= m << np.uint64(c * n)
                 fresh = m & ~aff
