@@ -161,7 +161,7 @@ class FlipEvaluator:
 
     @property
     def speculation_width(self) -> int:
-        """How many flips :meth:`propose_flips` evaluates in one pass (0: it cannot: no incremental reference, or update flips)."""
+        """How many flips :meth:`propose_flips` evaluates in one pass (0: it cannot: no incremental reference, or update draws)."""
         return inc.max_candidates(self.batch.n) if self._ref is not None and self.batch.draws is None else 0
 
     def propose_flips(self, cands, thresholds) -> list[tuple[int, float]]:

@@ -89,6 +89,8 @@ class Reference:
 
 _RefArrays = namedtuple("_RefArrays", ["words", "pose", "score", "sums", "zcum", "phase", "odd", "sound", "perturbed", "readw"])
 _Scratch = namedtuple("_Scratch", ["words", "pose", "score", "active", "readw"])
+_EMPTY_READS = np.zeros((0, 0, 0), dtype=np.uint64)
+"""The per-step reads where there are none (the synchronous update: reads follow from the stored states)."""
 
 
 @dataclass
@@ -231,12 +233,10 @@ def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, w
 
 
 def new_scratch(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Scratch arrays for :func:`resimulate`: (words, pose, score, active mask per step)."""
+    """Scratch arrays for :func:`resimulate`: (words, pose, score, active mask per step, reads per step or empty)."""
     return (np.zeros_like(ref.words), np.zeros_like(ref.pose), np.zeros_like(ref.score), np.zeros(ref.words.shape[0], dtype=np.uint64),
             _EMPTY_READS if ref.readw is None else np.zeros_like(ref.readw))
 
-
-_EMPTY_READS = np.zeros((0, 0, 0), dtype=np.uint64)
 
 
 @numba.njit(cache=True, nogil=True)

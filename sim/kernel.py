@@ -149,12 +149,9 @@ def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
                 for i in range(N):
                     words[i] = new[i]
             else:
-                scheme_update(words, new, net, masks, buf, mt, pm, acc, opt.track, D, sel, c0, m, valid, t)
-                if rec.readw.shape[0] > 0:  # the reads of this step alone (sim.incremental's reference)
-                    for i in range(N):
-                        for r in range(acc.shape[1]):
-                            rec.readw[t, i, r] = acc[i, r]
-                            acc[i, r] = 0
+                # the reads go to this step's row of rec.readw when it is recorded (sim.incremental's reference)
+                into = rec.readw[t] if rec.readw.shape[0] > 0 else acc
+                scheme_update(words, new, net, masks, buf, mt, pm, into, opt.track, D, sel, c0, m, valid, t)
             # 3. outputs of the new state drive the wheels; 4. move and score
             pr.lane_wheels(words[W.left], words[W.right], m, lw, rw)
             if P.noisy:
@@ -200,6 +197,7 @@ def _call(
     record: bool, track: bool, bound: float | None, trials: np.ndarray | None = None, known_lb: float = 0.0,
     step_reads: np.ndarray | None = None,
 ):
+    # step_reads (T + 1, N, 2**Kmax) uint64, with track and an update scheme: filled with each step's reads; ``reads`` then stays empty
     n, T, N = batch.n, batch.steps, kn.n
     d = batch.draws
     if d is not None and (d.order.size and d.order.shape[2] != N or d.flips.size and d.scheme.per_node and d.flips.shape[2] != N):
