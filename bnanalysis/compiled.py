@@ -16,6 +16,10 @@ import sim  # noqa: F401 (first: sim.numba_cache points numba's cache at this ve
 import numba as nb
 import numpy as np
 
+from sim import numba_target
+
+numba_target.configure()  # before anything is compiled (the same machine code choices as the simulation's kernels)
+
 __all__ = [
     "successor_maps_reference", "successor_maps_sliced", "effective_tables", "step_states", "find_cycles", "orbit",
     "decompose_all", "canonicalize", "async_edges", "reverse_bfs", "LOW",

@@ -277,6 +277,9 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
     words = np.zeros(N, dtype=np.uint64)
     new = np.zeros(N, dtype=np.uint64)
     buf = np.zeros(masks.shape[1], dtype=np.uint64)
+    k3 = pr.all_k3(kdeg, free)
+    pk = pr.pack3(regs, masks, free) if k3 else np.zeros((0, 11), dtype=np.int64)
+    nf = np.zeros(free.size, dtype=np.uint64)
     xs = np.zeros(64)
     ys = np.zeros(64)
     ths = np.zeros(64)
@@ -409,14 +412,18 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                 S.pose[t, 3, j] = cs[j]
                 S.pose[t, 4, j] = sn[j]
         if D is None:  # synchronous update (all lanes; only the active ones matter), then the step's flips (noisy:P)
-            pr.update(words, new, regs, kdeg, masks, free, buf)
+            if k3:  # (written out here, not in a helper: see sim.primitives.update3)
+                pr.update3(words, pk, free, nf)
+            else:
+                pr.update(words, new, regs, kdeg, masks, free, buf)
+                for i in range(N):
+                    words[i] = new[i]
             if FW is not None:  # (a specialisation of its own: numba prunes this for None)
                 for fi in range(free.size):
                     i = free[fi]
-                    new[i] ^= FW[t, i]
+                    words[i] ^= FW[t, i]
             for i in range(N):
-                words[i] = new[i]
-                S.words[t, i] = new[i]
+                S.words[t, i] = words[i]
         else:  # the scheme's update of the active lanes, in place, and the entries they read this step (into S.readw[t])
             rt = S.readw[t]
             rt[:, :] = 0
@@ -424,9 +431,9 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
             for i in range(N):
                 S.words[t, i] = words[i]
         # move and score
-        pr.lane_wheels(words[W.left], words[W.right], n, lw, rw)
         pr.lane_bits(R.odd[t], n, par)
         if P.noisy or sparse:
+            pr.lane_wheels(words[W.left], words[W.right], n, lw, rw)
             a = active
             while a:
                 j, bit = _lowest_lane(a)
@@ -436,7 +443,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                 xs[j], ys[j], ths[j], cs[j], sn[j] = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
                 sc[j] = pr.score(before, pr.dist2(xs[j], ys[j], P.light_x, P.light_y), par[j])
         else:
-            pr.lane_moves(xs, ys, ths, cs, sn, lw, rw, n, P, par, sc)
+            pr.lane_moves(xs, ys, ths, cs, sn, words[W.left], words[W.right], n, P, par, sc)
         sw = pr.lane_word(sc, n) & active
         S.score[t] = sw
         d = (sw ^ R.score[t]) & active
@@ -630,6 +637,9 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
     words = np.zeros(N, dtype=np.uint64)
     new = np.zeros(N, dtype=np.uint64)
     buf = np.zeros(masks.shape[1], dtype=np.uint64)
+    k3 = pr.all_k3(kdeg, free)
+    pk = pr.pack3(regs, masks, free) if k3 else np.zeros((0, 11), dtype=np.int64)
+    nf = np.zeros(free.size, dtype=np.uint64)
     xs = np.zeros(64)
     ys = np.zeros(64)
     ths = np.zeros(64)
@@ -741,13 +751,17 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
             S.pose[t, 2, j] = ths[j]
             S.pose[t, 3, j] = cs[j]
             S.pose[t, 4, j] = sn[j]
-        pr.update(words, new, regs, kdeg, masks, free, buf)
+        if k3:  # (written out here, not in a helper: see sim.primitives.update3)
+            pr.update3(words, pk, free, nf)
+        else:
+            pr.update(words, new, regs, kdeg, masks, free, buf)
+            for i in range(N):
+                words[i] = new[i]
         for i in range(N):
-            words[i] = new[i]
-            S.words[t, i] = new[i]
-        pr.lane_wheels(words[W.left], words[W.right], GN, lw, rw)
+            S.words[t, i] = words[i]
         pr.lane_bits(_spread(R.odd[t], n, G), GN, par)
         if P.noisy or sparse:
+            pr.lane_wheels(words[W.left], words[W.right], GN, lw, rw)
             a = active
             while a:
                 j, bit = _lowest_lane(a)
@@ -757,7 +771,7 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
                 xs[j], ys[j], ths[j], cs[j], sn[j] = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
                 sc[j] = pr.score(before, pr.dist2(xs[j], ys[j], P.light_x, P.light_y), par[j])
         else:
-            pr.lane_moves(xs, ys, ths, cs, sn, lw, rw, GN, P, par, sc)
+            pr.lane_moves(xs, ys, ths, cs, sn, words[W.left], words[W.right], GN, P, par, sc)
         sw = pr.lane_word(sc, GN) & active
         S.score[t] = sw
         d = (sw ^ _spread(R.score[t], n, G)) & active

@@ -52,6 +52,9 @@ def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
     sums = np.zeros((tr.x.size, tr.coef.shape[1]), dtype=np.int64)
     acc = np.zeros(tabs.shape, dtype=np.uint64)
     masks = pr.table_masks(tabs)
+    k3 = pr.all_k3(kdeg, free)
+    pk = pr.pack3(regs, masks, free) if k3 else np.zeros((0, 11), dtype=np.int64)
+    nf = np.zeros(free.size, dtype=np.uint64)
     buf = np.zeros(1 << K, dtype=np.uint64)
     mt = np.zeros(1 << K, dtype=np.uint64)
     words = np.zeros(N, dtype=np.uint64)
@@ -143,17 +146,21 @@ def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
                     rec.sound[g, t - 1] = (snd >> np.uint64(j)) & one
             # 2. the update of the free nodes from the clamped state: synchronous (the paper), or the scheme's
             if D is None:  # (numba prunes the branch not taken: one specialisation for None, one for a Draws record)
-                pr.update(words, new, regs, kdeg, masks, free, buf)
-                if opt.track:
+                if opt.track:  # (the entries read by the state before the update)
                     pr.track_reads(words, regs, kdeg, free, valid, mt, acc)
-                for i in range(N):
-                    words[i] = new[i]
+                if k3:  # (written out here, not in a helper: see sim.primitives.update3)
+                    pr.update3(words, pk, free, nf)
+                else:
+                    pr.update(words, new, regs, kdeg, masks, free, buf)
+                    for i in range(N):
+                        words[i] = new[i]
             else:
                 # the reads go to this step's row of rec.readw when it is recorded (sim.incremental's reference)
                 into = rec.readw[t] if rec.readw.shape[0] > 0 else acc
                 scheme_update(words, new, net, masks, buf, mt, pm, into, opt.track, D, sel, c0, m, valid, t)
             # 3. outputs of the new state drive the wheels; 4. move and score
-            pr.lane_wheels(words[W.left], words[W.right], m, lw, rw)
+            if P.noisy or rec.on:
+                pr.lane_wheels(words[W.left], words[W.right], m, lw, rw)
             if P.noisy:
                 for j in range(m):
                     g = sel[c0 + j]
@@ -162,8 +169,8 @@ def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
                     xs[j], ys[j], ths[j], cs[j], sn[j] = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
                     sc[j] = pr.score(before, pr.dist2(xs[j], ys[j], P.light_x, P.light_y), ph[j])
             else:
-                pr.lane_moves(xs, ys, ths, cs, sn, lw, rw, m, P, par, sc)
-            for j in range(m):
+                pr.lane_moves(xs, ys, ths, cs, sn, words[W.left], words[W.right], m, P, par, sc)
+            for j in range(pr.lanes(m)):  # (lanes >= m count too, harmlessly: a SIMD loop)
                 cnt[j] += sc[j]
             if opt.use_bound:
                 for j in range(m):

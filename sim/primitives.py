@@ -8,7 +8,8 @@ the obstacle task's kernel (:mod:`sim.tasks.obstacles_kernel`):
 * :func:`drive` (one move, the pivot constants looked up or computed), :func:`sense_light` (the light
   sector, with the sensor noise), :func:`advance_phase` (the clap phase and the sound bit),
   :func:`score` (the paper's score rule);
-* the bit-sliced synchronous :func:`update` (one node: :func:`tree3`, :func:`node_value`) and the read
+* the bit-sliced synchronous :func:`update` (one node: :func:`tree3`, :func:`node_value`), its form for
+  networks of in-degree 3 (:func:`pack3`, :func:`update3`) and the read
   tracking :func:`track_reads` / :func:`track_node` / :func:`flush_reads`;
 * *lane* loops over the structure-of-arrays state of up to 64 trials (``xs, ys, ths, cs, sn``: one
   float array per pose component, lane ``j`` = bit ``j`` of the state words): :func:`lane_sectors`,
@@ -29,11 +30,14 @@ from collections import namedtuple
 import numba
 import numpy as np
 
+from sim import numba_target as _numba_target
 from sim import world as _world
+
+_numba_target.configure()  # before anything is compiled: 512-bit vectors where the CPU has AVX-512
 
 __all__ = [
     "FULL", "Physics", "Wiring", "Trials", "Net", "physics", "wiring", "trial_arrays", "net_arrays", "pivot_table",
-    "drive", "sense_light", "advance_phase", "score", "tree3", "node_value", "all_k3", "update", "track_node", "track_reads", "flush_reads",
+    "drive", "sense_light", "advance_phase", "score", "tree3", "node_value", "all_k3", "update", "pack3", "update3", "track_node", "track_reads", "flush_reads",
     "lanes", "lane_sectors", "code_values", "light_words", "lane_bits", "lane_word", "popcount", "lane_wheels", "lane_moves",
     "wheel_speeds", "table_masks", "record_final",
 ]
@@ -225,6 +229,54 @@ def update(words, new, regs, kdeg, masks, free, buf):  # pragma: no cover - comp
 
 
 @numba.njit(cache=True, nogil=True)
+def pack3(regs, masks, free):  # pragma: no cover - compiled
+    """The free nodes' regulators and truth tables as one row each, for :func:`update3`, shape (F, 11), int64.
+
+    Row ``fi`` (node ``free[fi]``): its three regulators, then for each pair of rows ``(2p, 2p + 1)`` of its
+    table (as words, ``masks``) the word of row ``2p`` and the XOR of the two (bits of uint64 words, stored as
+    int64).  Every free node must have in-degree 3 (:func:`all_k3`).
+    """
+    F = free.size
+    pk = np.zeros((F, 11), dtype=np.int64)
+    for fi in range(F):
+        i = free[fi]
+        for jj in range(3):
+            pk[fi, jj] = regs[i, jj]
+        for p in range(4):
+            lo = masks[i, 2 * p]
+            pk[fi, 3 + 2 * p] = np.int64(lo)
+            pk[fi, 4 + 2 * p] = np.int64(lo ^ masks[i, 2 * p + 1])
+    return pk
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def update3(words, pk, free, nf):  # pragma: no cover - compiled
+    """One synchronous update of bit-sliced ``words``, in place, when every free node has in-degree 3.
+
+    The same multiplexer tree as :func:`tree3`, written as ``a ^ ((a ^ b) & x)`` (= ``(x & b) | (~x & a)``
+    bit for bit) on the rows of :func:`pack3`: one contiguous row per node and two operations per
+    multiplexer of the first level.  ``nf``: scratch of length F.
+
+    The kernels choose between this and :func:`update` once per call (:func:`all_k3`) and write the choice
+    out in their step loop: the same choice inside a helper function inlined into that loop made a kernel
+    step 1.35 x slower (656 against 481 ns, docs/performance.md).
+    """
+    for fi in range(free.size):
+        x2 = words[pk[fi, 2]]
+        x1 = words[pk[fi, 1]]
+        x0 = words[pk[fi, 0]]
+        m01 = np.uint64(pk[fi, 3]) ^ (np.uint64(pk[fi, 4]) & x2)
+        m23 = np.uint64(pk[fi, 5]) ^ (np.uint64(pk[fi, 6]) & x2)
+        m45 = np.uint64(pk[fi, 7]) ^ (np.uint64(pk[fi, 8]) & x2)
+        m67 = np.uint64(pk[fi, 9]) ^ (np.uint64(pk[fi, 10]) & x2)
+        m03 = m01 ^ ((m01 ^ m23) & x1)
+        m47 = m45 ^ ((m45 ^ m67) & x1)
+        nf[fi] = m03 ^ ((m03 ^ m47) & x0)
+    for fi in range(free.size):
+        words[free[fi]] = nf[fi]
+
+
+@numba.njit(cache=True, nogil=True)
 def table_masks(tabs):  # pragma: no cover - compiled
     """Truth tables (0/1) as words (0 / all ones), shape of ``tabs``, uint64."""
     masks = np.zeros(tabs.shape, dtype=np.uint64)
@@ -369,11 +421,15 @@ def lane_wheels(wl, wr, m, lw, rw):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def lane_moves(xs, ys, ths, cs, sn, lw, rw, m, P, parity, sc):  # pragma: no cover - compiled
-    """Move every lane ``j < m`` (noiseless wheels ``lw``/``rw``) and score it (``parity[j]``: its phase's parity).
+def lane_moves(xs, ys, ths, cs, sn, wl, wr, m, P, parity, sc):  # pragma: no cover - compiled
+    """Move every lane ``j < m`` (noiseless wheels: lane ``j`` of the wheel words ``wl``/``wr``) and score it
+    (``parity[j]``: its phase's parity).
 
     The operations of :func:`drive` and :func:`score`, lane by lane, in one SIMD loop: ``sc[j]`` is the score.
+    The wheel bits are taken from the words inside the loop (not first unpacked by :func:`lane_wheels`: one
+    loop and one round trip through memory less, about 7 % of a kernel step).
     """
+    one = np.uint64(1)
     lx = P.light_x
     ly = P.light_y
     speed = P.speed
@@ -385,8 +441,9 @@ def lane_moves(xs, ys, ths, cs, sn, lw, rw, m, P, parity, sc):  # pragma: no cov
     a0, ch0, h0, g0, c0, s0 = pv[0, 0], pv[0, 1], pv[0, 2], pv[0, 3], pv[0, 4], pv[0, 5]
     a1, ch1, h1, g1, c1, s1 = pv[1, 0], pv[1, 1], pv[1, 2], pv[1, 3], pv[1, 4], pv[1, 5]
     for j in range(lanes(m)):
-        lft = lw[j] != 0
-        rgt = rw[j] != 0
+        sh = np.uint64(j)
+        lft = ((wl >> sh) & one) != 0
+        rgt = ((wr >> sh) & one) != 0
         vl = speed if lft else 0.0
         vr = speed if rgt else 0.0
         x = xs[j]

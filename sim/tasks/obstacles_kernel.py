@@ -50,6 +50,9 @@ def _run(net, A, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
     sums = np.zeros((tr.x.size, tr.coef.shape[1]), dtype=np.int64)
     acc = np.zeros(tabs.shape, dtype=np.uint64)
     masks = pr.table_masks(tabs)
+    k3 = pr.all_k3(kdeg, free)
+    pk = pr.pack3(regs, masks, free) if k3 else np.zeros((0, 11), dtype=np.int64)
+    nf = np.zeros(free.size, dtype=np.uint64)
     buf = np.zeros(1 << K, dtype=np.uint64)
     mt = np.zeros(1 << K, dtype=np.uint64)
     words = np.zeros(N, dtype=np.uint64)
@@ -106,11 +109,14 @@ def _run(net, A, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
                         rec.sensors[g, t - 1, b] = bits[b]
             # 2. the update of the free nodes from the clamped state: synchronous (default), or the scheme's
             if D is None:  # (numba prunes the branch not taken, as in sim.kernel)
-                pr.update(words, new, regs, kdeg, masks, free, buf)
-                if opt.track:
+                if opt.track:  # (the entries read by the state before the update)
                     pr.track_reads(words, regs, kdeg, free, valid, mt, acc)
-                for i in range(N):
-                    words[i] = new[i]
+                if k3:  # (written out here, not in a helper: see sim.primitives.update3)
+                    pr.update3(words, pk, free, nf)
+                else:
+                    pr.update(words, new, regs, kdeg, masks, free, buf)
+                    for i in range(N):
+                        words[i] = new[i]
             else:
                 scheme_update(words, new, net, masks, buf, mt, pm, acc, opt.track, D, sel, c0, m, valid, t)
             # 3. outputs drive the wheels; 4. move unless it collides, and score

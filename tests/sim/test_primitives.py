@@ -26,8 +26,20 @@ def _sectors(xs, ys, cs, sn, m, P, out):
 
 
 @numba.njit
-def _moves(xs, ys, ths, cs, sn, lw, rw, m, P, par, sc):
-    pr.lane_moves(xs, ys, ths, cs, sn, lw, rw, m, P, par, sc)
+def _moves(xs, ys, ths, cs, sn, wl, wr, m, P, par, sc):
+    pr.lane_moves(xs, ys, ths, cs, sn, wl, wr, m, P, par, sc)
+
+
+@numba.njit
+def _updates(words, regs, kdeg, masks, free):
+    """(update into a new array, update3 in place on pack3's rows) of the same words, and all_k3."""
+    new = np.zeros(words.size, dtype=np.uint64)
+    pr.update(words, new, regs, kdeg, masks, free, np.zeros(masks.shape[1], dtype=np.uint64))
+    k3 = pr.all_k3(kdeg, free)
+    b = words.copy()
+    if k3:
+        pr.update3(b, pr.pack3(regs, masks, free), free, np.zeros(free.size, dtype=np.uint64))
+    return new, b, k3
 
 
 @numba.njit
@@ -73,10 +85,11 @@ def test_lane_moves_equal_the_scalar_drive_and_score(m, world):
     xs, ys, th, cs, sn = _poses(rng, m)
     xs[4:8] = [0.0, 1.0, world.lo, world.hi]  # at and beyond the walls
     lw, rw = rng.integers(0, 2, 64).astype(np.uint8), rng.integers(0, 2, 64).astype(np.uint8)
+    wl, wr = (np.uint64(sum(int(b) << j for j, b in enumerate(bits))) for bits in (lw, rw))
     par = rng.integers(0, 2, 64).astype(np.uint8)
     got = [a.copy() for a in (xs, ys, th, cs, sn)]
     sc = np.zeros(64, dtype=np.bool_)
-    _moves(*got, lw, rw, m, P, par, sc)
+    _moves(*got, wl, wr, m, P, par, sc)
     for j in range(m):
         vl, vr = world.speed * lw[j], world.speed * rw[j]
         pc = W.pivot_constants(vl, vr, world.dt, world.wheel_base) if vl != vr else (0.0, 0.0, 1.0, 0.0, 1.0, 0.0)
@@ -84,6 +97,33 @@ def test_lane_moves_equal_the_scalar_drive_and_score(m, world):
         assert tuple(a[j] for a in got) == new
         before, after = W.distance2(xs[j], ys[j], 1.0, 1.0), W.distance2(new[0], new[1], 1.0, 1.0)
         assert sc[j] == ((after > before) if par[j] else (after < before))
+
+
+@pytest.mark.parametrize("k", [3, 2, "mixed"])
+@pytest.mark.parametrize("lane_masks", [False, True])
+def test_update3_equals_the_general_update(k, lane_masks):
+    """The in-degree-3 rows (pack3/update3) give the general update's words bit for bit, also for truth tables
+    that differ from lane to lane (the incremental re-simulation's candidate masks); all_k3 says when they apply."""
+    rng = np.random.default_rng(7 if k == "mixed" else k)
+    N, inputs = 20, 7
+    kdeg = np.full(N, 3 if k == "mixed" else k, dtype=np.int64)
+    if k == "mixed":
+        kdeg[[9, 14]] = [2, 1]
+    regs = np.zeros((N, 3), dtype=np.int64)
+    for i in range(N):
+        regs[i, : kdeg[i]] = rng.choice(np.delete(np.arange(N), i), kdeg[i], replace=False)
+    free = np.arange(inputs, N, dtype=np.int64)
+    if lane_masks:
+        masks = rng.integers(0, 2**63, (N, 8)).astype(np.uint64) * np.uint64(2) + rng.integers(0, 2, (N, 8)).astype(np.uint64)
+    else:
+        masks = np.where(rng.integers(0, 2, (N, 8)) == 1, pr.FULL, np.uint64(0)).astype(np.uint64)
+    for _ in range(20):
+        words = rng.integers(0, 2**63, N).astype(np.uint64) * np.uint64(2) + rng.integers(0, 2, N).astype(np.uint64)
+        general, rows, k3 = _updates(words, regs, kdeg, masks, free)
+        assert bool(k3) == (k == 3)
+        if k3:
+            assert [int(w) for w in rows] == [int(w) for w in general]
+        assert [int(w) for w in general[:inputs]] == [int(w) for w in words[:inputs]]  # inputs kept
 
 
 def test_lane_bits_word_and_popcount_round_trip():
