@@ -38,6 +38,7 @@ __all__ = ["Callback", "DescentResult", "ITERATION_DTYPE", "run_descent", "initi
 #: One row of the search history.  ``status``: 0 evaluated in full, 1 rejected early, 2 unread entry
 #: (error known exactly without simulating).  ``candidate_error`` is NaN when rejected early.
 #: ``kind``: 0 truth-table flip (``row`` = the entry), 1 rewire (``row`` = -1 - slot, ``regulator`` = new one).
+#: ``status``: :data:`design.evaluator.EVALUATED` (0), ``REJECTED_EARLY`` (1), ``UNREAD`` (2), ``UNREACHABLE`` (3).
 ITERATION_DTYPE = np.dtype(
     [
         ("iteration", "<u4"),

@@ -5,6 +5,9 @@ place), its error on the current phase's training batch and its complete traject
 ``shortcuts=True`` a candidate that flips entry ``(node, row)`` is evaluated exactly but cheaply
 exactly:
 
+0. *Unreachable nodes.*  A node with no path to an output node (:func:`sim.incremental.relevant_nodes`:
+   the clamped inputs cut the paths) changes no trial's outputs, so a flip in its table leaves the error as
+   it is; nothing is simulated.
 1. *Unread entries.*  A trial that never reads the entry keeps its trajectory and its score sums;
    if no trial reads it, the candidate's error is the current error and nothing is simulated.
 2. *Partial re-simulation* (:mod:`sim.incremental`, up to 64 trials).  A trial that reads it is
@@ -31,7 +34,7 @@ from sim.scoring import errors_from_sums
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
 
-__all__ = ["FlipEvaluator", "EVALUATED", "REJECTED_EARLY", "UNREAD"]
+__all__ = ["FlipEvaluator", "EVALUATED", "REJECTED_EARLY", "UNREAD", "UNREACHABLE", "NEUTRAL_UNSIMULATED"]
 
 EVALUATED = 0
 """Status: the candidate was simulated in full."""
@@ -39,11 +42,15 @@ REJECTED_EARLY = 1
 """Status: the candidate was stopped when its error lower bound exceeded the threshold."""
 UNREAD = 2
 """Status: the flipped entry was read by no trial, so the candidate's error is the current error."""
+UNREACHABLE = 3
+"""Status: the flipped node has no path to an output node, so the candidate's error is the current error."""
+NEUTRAL_UNSIMULATED = (UNREAD, UNREACHABLE)
+"""The statuses of candidates known without simulation to have the current error."""
 
 
 @dataclass
 class _Pending:
-    kind: str  # "flip" | "rewire"
+    kind: str  # "flip" | "unreachable" (a flip decided without simulation) | "rewire"
     node: int
     row: int = -1
     slot: int = -1
@@ -89,6 +96,7 @@ class FlipEvaluator:
         self._pending: _Pending | None = None
         self.task = task
         self._incremental = task is None or task.INCREMENTAL
+        self._reach = inc.relevant_nodes(self.kn, coupling)  # recomputed when the wiring changes (accept of a rewiring)
 
     def _evaluate(self, **kw):
         if self.task is None or self.task.INCREMENTAL:
@@ -99,6 +107,7 @@ class FlipEvaluator:
         """Switch to a new training batch (a phase change) and re-evaluate the current network."""
         self.batch = batch
         self._ref = None
+        self._reach = inc.relevant_nodes(self.kn, self.coupling)
         # the incremental re-simulation, where it pays (every scheme is exact: inc.supports; inc.worthwhile)
         if self.shortcuts and self._incremental and inc.worthwhile(batch):
             self._reference()
@@ -139,6 +148,13 @@ class FlipEvaluator:
         self._pending = p
         if not self.shortcuts:
             return self._full(p)
+        if not self._reach[node]:  # no trial's outputs can change (the stored trajectories keep only the relevant nodes exact)
+            if self._ref is not None:
+                self._masks[node, row] ^= _FULL
+            self.steps_full += self.batch.n * self.batch.steps
+            p.kind = "unreachable"
+            p.error, p.trials = self.error, self.trial_errors
+            return UNREACHABLE, self.error
         if self._ref is not None:
             self._masks[node, row] ^= _FULL
             res = inc.resimulate(self.kn, self.batch, self.coupling, self.world, self._ref, node, row, self._masks, self._scratch, threshold)
@@ -180,12 +196,17 @@ class FlipEvaluator:
                                   self._scratch_many, np.array(thresholds, dtype=np.float64))
         out = []
         for c, ((node, row), r, threshold) in enumerate(zip(cands, res, thresholds)):
-            self._count(r.steps_simulated)
+            # (an unreachable node's flip counts no steps, as one by one; like the candidates after an accepted
+            # one, its lanes in the pass are the price of speculation)
+            self._count(r.steps_simulated if self._reach[node] else 0)
             p = _Pending("flip", int(node), int(row), resim=r, index=c)
             if r.rejected:
                 out.append((REJECTED_EARLY, float("nan")))
                 continue
-            if r.affected == 0:
+            if not self._reach[node]:  # (simulated in the pass, merged at once: the same error, labelled as one by one)
+                p.error, p.trials = self.error, self.trial_errors
+                out.append((UNREACHABLE, self.error))
+            elif r.affected == 0:
                 p.error, p.trials = self.error, self.trial_errors
                 out.append((UNREAD, self.error))
             else:
@@ -238,6 +259,9 @@ class FlipEvaluator:
         """Keep the proposed candidate as the current network."""
         p = self._pending
         self.error, self.trial_errors = p.error, p.trials
+        if p.kind == "unreachable":  # the tables (and masks) hold the flip already; nothing else changes
+            self._pending = None
+            return
         if self._ref is not None:
             if p.index >= 0:  # from a pass of several: the flip is applied now
                 self.kn.tables[p.node, p.row] ^= 1
@@ -249,12 +273,14 @@ class FlipEvaluator:
                 self._reference()
         elif self.shortcuts:
             self.sums, self.reads = p.sums, p.reads
+        if p.kind == "rewire":
+            self._reach = inc.relevant_nodes(self.kn, self.coupling)
         self._pending = None
 
     def reject(self) -> None:
         """Undo the proposed candidate."""
         p = self._pending
-        if p.kind == "flip":
+        if p.kind in ("flip", "unreachable"):
             self.kn.tables[p.node, p.row] ^= 1
             if self._ref is not None:
                 self._masks[p.node, p.row] ^= _FULL

@@ -85,9 +85,13 @@ class Reference:
     readw: np.ndarray | None = None
     """Under an asynchronous scheme: shape (T + 1, N, 2**Kmax), uint64, the lanes that read each entry at each step
     (which entry a node update reads depends there on the updates before it in the step), else None."""
+    relevant: np.ndarray | None = None
+    """The free nodes with a path to an output node (:func:`relevant_nodes`), int64: only their states decide
+    whether a re-simulated trial is back on the stored one."""
 
 
-_RefArrays = namedtuple("_RefArrays", ["words", "pose", "score", "sums", "zcum", "phase", "odd", "sound", "perturbed", "readw"])
+_RefArrays = namedtuple("_RefArrays", ["words", "pose", "score", "sums", "zcum", "phase", "odd", "sound", "perturbed", "readw",
+                                       "relevant"])
 _Scratch = namedtuple("_Scratch", ["words", "pose", "score", "active", "readw"])
 _EMPTY_READS = np.zeros((0, 0, 0), dtype=np.uint64)
 """The per-step reads where there are none (the synchronous update: reads follow from the stored states)."""
@@ -204,6 +208,35 @@ def flip_words(batch: TrialBatch, n_nodes: int) -> np.ndarray | None:
     return out
 
 
+def relevant_nodes(kn: KernelNetwork, coupling) -> np.ndarray:
+    """Which nodes can change what the robot does: the output nodes and every node with a path to one, bool (N,).
+
+    A path runs from a regulator to the node it regulates and stops at the input nodes, which the sensors
+    clamp at every step (their regulators and tables are never used).  A node outside this set influences
+    no output under any update scheme whose draws do not depend on the state (all of :mod:`sim.update`):
+    every node's update reads only its regulators, so the states of the relevant nodes, and with them the
+    wheels, the poses and the scores, do not depend on the others.  Hence (exactly):
+
+    * a flip in the table of a node outside the set leaves every trial's error unchanged
+      (:data:`design.evaluator.UNREACHABLE`);
+    * a re-simulated trial is back on its stored trajectory as soon as its pose and the states of the relevant
+      nodes are (:func:`resimulate`), whatever the others hold.
+    """
+    inputs = set(int(i) for i in coupling.input_nodes)
+    reach = np.zeros(kn.n, dtype=np.bool_)
+    stack = [int(i) for i in coupling.output_nodes]
+    reach[stack] = True
+    while stack:
+        i = stack.pop()
+        if i in inputs:
+            continue
+        for r in kn.regs[i, : kn.k[i]]:
+            if not reach[r]:
+                reach[r] = True
+                stack.append(int(r))
+    return reach
+
+
 def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig) -> Reference:
     """Simulate every trial in full (with :mod:`sim.kernel`) and store the trajectories."""
     n, T, N = batch.n, batch.steps, kn.n
@@ -228,8 +261,10 @@ def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, w
     is_input = np.zeros(kn.n, dtype=np.bool_)
     is_input[list(coupling.input_nodes)] = True
     records = (is_input, pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world))
+    reach = relevant_nodes(kn, coupling)
     return Reference(words, pose, score, sums, zcum, phase, odd, sound, perturbed, records, flipw=flip_words(batch, N),
-                     draws=draws_record(batch.draws) if asynchronous else None, readw=readw)
+                     draws=draws_record(batch.draws) if asynchronous else None, readw=readw,
+                     relevant=np.array([i for i in kn.free if reach[i]], dtype=np.int64))
 
 
 def new_scratch(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -320,9 +355,9 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                 pt ^= bit
                 ths[j] = pr.turn(ths[j], tr.perturb_angle[j])
                 cs[j], sn[j] = pr.heading(ths[j])
-            diff = np.uint64(0)
-            for fi in range(free.size):
-                i = free[fi]
+            diff = np.uint64(0)  # (the relevant nodes alone decide: relevant_nodes)
+            for fi in range(R.relevant.size):
+                i = R.relevant[fi]
                 diff |= words[i] ^ R.words[t - 1, i]
             same = np.uint64(0)
             cand = active & ~diff  # lanes whose state is back on the stored one: only their poses can match
@@ -498,7 +533,7 @@ def _commit(first, last, S, R):  # pragma: no cover - compiled
 
 def _ref_arrays(ref: Reference) -> _RefArrays:
     return _RefArrays(ref.words, ref.pose, ref.score, ref.sums, ref.zcum, ref.phase, ref.odd, ref.sound, ref.perturbed,
-                      _EMPTY_READS if ref.readw is None else ref.readw)
+                      _EMPTY_READS if ref.readw is None else ref.readw, ref.relevant)
 
 
 def table_masks(kn: KernelNetwork) -> np.ndarray:
@@ -674,9 +709,9 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
                 pt ^= bit
                 ths[j] = pr.turn(ths[j], tr.perturb_angle[trial[j]])
                 cs[j], sn[j] = pr.heading(ths[j])
-            diff = np.uint64(0)
-            for fi in range(free.size):
-                i = free[fi]
+            diff = np.uint64(0)  # (the relevant nodes alone decide: relevant_nodes)
+            for fi in range(R.relevant.size):
+                i = R.relevant[fi]
                 diff |= words[i] ^ _spread(R.words[t - 1, i], n, G)
             same = np.uint64(0)
             a = active & ~diff

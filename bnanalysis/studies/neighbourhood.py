@@ -7,6 +7,8 @@ on the training set, exactly, with :class:`design.evaluator.FlipEvaluator`:
 
 * an entry that no trial reads cannot change any trajectory, so its flip is *neutral* and costs
   nothing (``status = "unread"``; ``read_by_trials = 0``);
+* nor can an entry of a node with no path to an output node (:func:`sim.incremental.relevant_nodes`),
+  whether trials read it or not (``status = "unreachable"``);
 * a flip of an entry some trials read re-simulates those trials only from a step that reads it
   until the trajectory merges back into the stored one (:mod:`sim.incremental`).
 
@@ -40,7 +42,7 @@ import numpy as np
 import pandas as pd
 
 from design.config import DesignConfig
-from design.evaluator import UNREAD, FlipEvaluator
+from design.evaluator import UNREACHABLE, UNREAD, FlipEvaluator
 from logs.atomic import atomic_write, atomic_write_text
 from logs.errors import ParameterError
 from logs.jsonable import json_dumps
@@ -82,7 +84,8 @@ class Neighbourhood:
         (the regulators' values that select it), ``error`` (the flipped network's mean training
         error), ``delta_error`` (``error`` minus the network's), ``effect`` (improving / neutral /
         worsening), ``read_by_trials`` (training trials whose trajectory reads the entry),
-        ``status`` (``"evaluated"`` or ``"unread"``: known without simulating).
+        ``status`` (``"evaluated"``, or known without simulating: ``"unreachable"``, the node has no path
+        to an output node, or else ``"unread"``).
     n_trials, steps : int
         The training batch's size and trial length.
     seconds : float
@@ -265,7 +268,7 @@ def one_flip_neighbourhood(
             "delta_error": delta,
             "effect": effect,
             "read_by_trials": read_by[e[:, 0], e[:, 1]].astype(np.int64),
-            "status": np.where(status == UNREAD, "unread", "evaluated"),
+            "status": np.select([status == UNREAD, status == UNREACHABLE], ["unread", "unreachable"], "evaluated"),
         },
         columns=list(NEIGHBOURHOOD_COLUMNS),
     )

@@ -40,7 +40,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from design.config import DesignConfig
-from design.evaluator import UNREAD, FlipEvaluator
+from design.evaluator import NEUTRAL_UNSIMULATED, FlipEvaluator
 from logs.errors import ParameterError
 from sim.network import BooleanNetwork
 from sim.rng import as_generator
@@ -128,7 +128,7 @@ class NetworkFlipLandscape:
 
     def propose(self, node: int, row: int) -> tuple[float, bool]:
         status, e = self._ev.propose_flip(int(node), int(row), np.inf)
-        return float(e), status != UNREAD
+        return float(e), status not in NEUTRAL_UNSIMULATED
 
     def accept(self) -> None:
         self._ev.accept()

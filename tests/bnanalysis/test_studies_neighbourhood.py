@@ -11,6 +11,7 @@ import pytest
 from design.config import DesignConfig, paper_schedule
 from design.descent import initial_network, run_descent
 from logs.errors import ParameterError
+from sim import incremental as inc
 from sim.kernel import evaluate, kernel_network
 from sim.network_io import save_network
 from bnanalysis.studies.neighbourhood import (
@@ -77,8 +78,16 @@ def test_unread_entries_have_zero_error_change(designed):
     un = nb.unread
     assert len(un) > 0  # a designed network leaves some entries unread
     assert (un["delta_error"] == 0.0).all() and (un["effect"] == "neutral").all()
-    # unread by the kernel's read tracking <=> known without simulating by the evaluator
-    assert np.array_equal(nb.table["read_by_trials"].to_numpy() == 0, nb.table["status"].to_numpy() == "unread")
+    # unread by the kernel's read tracking <=> known without simulating by the evaluator (unread, or of a node
+    # with no path to an output: every entry of such a node, read or not, is neutral too)
+    status = nb.table["status"].to_numpy()
+    unreach = ~inc.relevant_nodes(kernel_network(net, cfg.coupling), cfg.coupling)
+    assert np.array_equal(status == "unreachable", unreach[nb.table["node"].to_numpy()])
+    read_by = nb.table["read_by_trials"].to_numpy()
+    known = status != "evaluated"
+    assert (read_by[~known] > 0).all() and (read_by[status == "unread"] == 0).all()
+    assert (read_by[status == "unreachable"] > 0).any()  # read, and still known: the case the wiring decides
+    assert (nb.table.loc[known, "delta_error"] == 0.0).all()
     # and flipping all of them at once still changes nothing
     all_flipped = net
     for node, row in un[["node", "row"]].itertuples(index=False):

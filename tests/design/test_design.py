@@ -64,7 +64,9 @@ def test_shortcuts_do_not_change_the_search(seed):
     assert np.array_equal(a.history["candidate_error"][done], b.history["candidate_error"][done])
     assert a.network == b.network and a.error == b.error
     assert a.steps_simulated < b.steps_simulated  # the shortcuts did save work
-    assert set(np.unique(a.history["status"])) <= {0, 1, 2} and set(np.unique(b.history["status"])) == {0}
+    assert set(np.unique(a.history["status"])) <= {0, 1, 2, 3} and set(np.unique(b.history["status"])) == {0}
+    known = (a.history["status"] == 2) | (a.history["status"] == 3)  # unread, unreachable: the full evaluation agrees
+    assert known.any() and np.array_equal(a.history["candidate_error"][known], b.history["candidate_error"][known])
 
 
 def test_descent_is_deterministic_and_lowers_the_error():

@@ -61,7 +61,9 @@ def test_resimulate_many_equals_each_candidate_alone(world, n_trials):
             masks[node, row] ^= inc._FULL
             inc.commit_many(got[g], g, ref, many, batch)
             fresh = inc.record_reference(kn, batch, c, world)
-            assert np.array_equal(fresh.words, ref.words) and np.array_equal(fresh.pose, ref.pose)
+            # exact for the nodes that reach an output (and the inputs); the others' stored states may lag (relevant_nodes)
+            kept = inc.relevant_nodes(kn, c) | np.isin(np.arange(kn.n), c.input_nodes)
+            assert np.array_equal(fresh.words[:, kept], ref.words[:, kept]) and np.array_equal(fresh.pose, ref.pose)
             assert np.array_equal(fresh.score, ref.score) and np.array_equal(fresh.sums, ref.sums)
     assert min(seen.values()) > 0, seen
 

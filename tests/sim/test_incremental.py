@@ -55,11 +55,13 @@ def test_resimulation_equals_full_evaluation(seed, world, task, k, update):
         if rng.random() < 0.5:  # accept: the stored trajectories must be those of the new network
             inc.commit(res, ref, scratch, batch)
             fresh = inc.record_reference(kn, batch, c, world)
-            assert np.array_equal(fresh.words, ref.words) and np.array_equal(fresh.pose, ref.pose)
+            # exact for the nodes that reach an output (and the inputs); the others' stored states may lag (relevant_nodes)
+            kept = inc.relevant_nodes(kn, c) | np.isin(np.arange(kn.n), c.input_nodes)
+            assert np.array_equal(fresh.words[:, kept], ref.words[:, kept]) and np.array_equal(fresh.pose, ref.pose)
             assert np.array_equal(fresh.score, ref.score) and np.array_equal(fresh.sums, ref.sums)
             assert np.allclose(fresh.zcum, ref.zcum, rtol=0, atol=1e-12)
             assert (fresh.readw is None) == (update is None or "random" not in update and "count" not in update)
-            assert fresh.readw is None or np.array_equal(fresh.readw, ref.readw)  # the per-step reads merged too
+            assert fresh.readw is None or np.array_equal(fresh.readw[:, kept], ref.readw[:, kept])  # the per-step reads merged too
         else:
             kn.tables[node, row] ^= 1
             masks[node, row] ^= inc._FULL
