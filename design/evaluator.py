@@ -157,7 +157,9 @@ class FlipEvaluator:
             return UNREACHABLE, self.error
         if self._ref is not None:
             self._masks[node, row] ^= _FULL
-            res = inc.resimulate(self.kn, self.batch, self.coupling, self.world, self._ref, node, row, self._masks, self._scratch, threshold)
+            # (most candidates are rejected: their changed steps are not kept; accept() re-simulates an accepted one)
+            res = inc.resimulate(self.kn, self.batch, self.coupling, self.world, self._ref, node, row, self._masks, self._scratch, threshold,
+                                 store=False)
             self._count(res.steps_simulated)
             p.resim = res
             if res.rejected:
@@ -268,7 +270,11 @@ class FlipEvaluator:
                 self._masks[p.node, p.row] ^= _FULL
                 inc.commit_many(p.resim, p.index, self._ref, self._scratch_many, self.batch)
             elif p.kind == "flip":
-                inc.commit(p.resim, self._ref, self._scratch, self.batch)
+                res = p.resim
+                if res.affected and not res.stored:  # the same pass again, its changed steps kept (no bound: it was accepted)
+                    res = inc.resimulate(self.kn, self.batch, self.coupling, self.world, self._ref, p.node, p.row, self._masks,
+                                         self._scratch)
+                inc.commit(res, self._ref, self._scratch, self.batch)
             else:
                 self._reference()
         elif self.shortcuts:

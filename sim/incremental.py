@@ -107,6 +107,7 @@ class Resimulation:
     steps_simulated: int
     first: int  # first and last step with an active lane (0 when none)
     last: int
+    stored: bool = True  # the changed steps are in the scratch arrays (resimulate(store=True)): commit can use them
 
 
 _DEBRUIJN_INT = 0x03F79D71B4CB0A89
@@ -275,7 +276,7 @@ def new_scratch(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
 
 
 @numba.njit(cache=True, nogil=True)
-def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bound_total):  # pragma: no cover - compiled
+def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bound_total, store):  # pragma: no cover - compiled
     regs, kdeg, masks, free = net
     n = R.sums.shape[0]
     T = R.words.shape[0] - 1
@@ -429,7 +430,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
         words[W.sound] = (words[W.sound] & keep) | (R.sound[t] & active)
         for b in range(4):
             words[W.light[b]] = (words[W.light[b]] & keep) | (lwords[b] & active)
-        if sparse:
+        if store and sparse:
             a = active
             while a:
                 j, bit = _lowest_lane(a)
@@ -439,7 +440,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                 S.pose[t, 2, j] = ths[j]
                 S.pose[t, 3, j] = cs[j]
                 S.pose[t, 4, j] = sn[j]
-        else:
+        elif store:
             for j in range(L):
                 S.pose[t, 0, j] = xs[j]
                 S.pose[t, 1, j] = ys[j]
@@ -457,8 +458,9 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                 for fi in range(free.size):
                     i = free[fi]
                     words[i] ^= FW[t, i]
-            for i in range(N):
-                S.words[t, i] = words[i]
+            if store:
+                for i in range(N):
+                    S.words[t, i] = words[i]
         else:  # the scheme's update of the active lanes, in place, and the entries they read this step (into S.readw[t])
             rt = S.readw[t]
             rt[:, :] = 0
@@ -480,7 +482,8 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
         else:
             pr.lane_moves(xs, ys, ths, cs, sn, words[W.left], words[W.right], n, P, par, sc)
         sw = pr.lane_word(sc, n) & active
-        S.score[t] = sw
+        if store:
+            S.score[t] = sw
         d = (sw ^ R.score[t]) & active
         while d:
             j, bit = _lowest_lane(d)
@@ -493,7 +496,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                 z ^= bit
                 lb += tr.coef[j, R.phase[t, j]]
         simulated += pr.popcount(active)
-        if t == T:
+        if store and t == T:
             for j in range(L):
                 S.pose[T + 1, 0, j] = xs[j]
                 S.pose[T + 1, 1, j] = ys[j]
@@ -543,13 +546,17 @@ def table_masks(kn: KernelNetwork) -> np.ndarray:
 
 def resimulate(
     kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig, ref: Reference,
-    node: int, row: int, masks: np.ndarray, scratch: tuple, bound: float | None = None,
+    node: int, row: int, masks: np.ndarray, scratch: tuple, bound: float | None = None, *, store: bool = True,
 ) -> Resimulation:
     """Phase score sums of ``kn`` (whose entry ``(node, row)`` differs from the reference network).
 
     ``masks`` are ``kn``'s tables as words (:func:`table_masks`, kept in sync by the caller);
     ``scratch`` comes from :func:`new_scratch`.  With ``bound``, stops (``rejected=True``) as soon as a
     lower bound of the mean error exceeds ``bound`` + :data:`sim.kernel.BOUND_MARGIN`.
+
+    ``store=False`` leaves the changed states, poses and scores out of the scratch arrays (about a third of
+    the time of a re-simulation): for candidates that will most likely be rejected; :func:`commit` then
+    needs the candidate re-simulated with ``store=True`` (the same result, deterministically).
     """
     scratch[3][:] = 0
     is_input, wiring, trials, physics = ref.records  # those of (coupling, batch, world): record_reference built them
@@ -559,15 +566,17 @@ def resimulate(
                None if ref.draws is None else kn.tables, _ref_arrays(ref), _Scratch(*scratch))
         ref.entry = (key, rec, None)  # them and dispatch once
     rec = ref.entry[1]
-    args = (int(node), int(row), *rec, bound is not None, 0.0 if bound is None else float((bound + BOUND_MARGIN) * batch.n))
+    args = (int(node), int(row), *rec, bound is not None, 0.0 if bound is None else float((bound + BOUND_MARGIN) * batch.n), bool(store))
     if ref.entry[2] is None:
         ref.entry = (key, rec, entry_point(_resim, args))
     sums, affected, rejected, simulated, first, last = interruptible(ref.entry[2], *args)
-    return Resimulation(sums, int(affected), bool(rejected), int(simulated), int(first), int(last))
+    return Resimulation(sums, int(affected), bool(rejected), int(simulated), int(first), int(last), bool(store))
 
 
 def commit(res: Resimulation, ref: Reference, scratch: tuple, batch: TrialBatch) -> None:
     """Make the accepted candidate the reference (copy its changed steps in)."""
+    if res.affected and not res.stored:
+        raise ParameterError("commit needs the candidate's changed steps: resimulate it with store=True first.")
     if res.affected:
         _commit(res.first, res.last, _Scratch(*scratch), _ref_arrays(ref))
         _zero_cum(ref.score, ref.phase, batch.coef, ref.zcum)
