@@ -16,6 +16,10 @@ exactly:
 3. *Early rejection.*  A candidate is accepted when its error is ``<= threshold`` (the current error
    for a descent; a drawn threshold for annealing); re-simulation stops as soon as a lower bound of
    the mean error exceeds the threshold.
+4. *Repeated rejections.*  A flip rejected early stays rejected, for any threshold up to the one it was
+   rejected at, until the trajectories change: until a candidate other than a flip of an unreachable
+   node is accepted (those change no trajectory a candidate's re-simulation depends on).  About a tenth
+   of the rejections of a paper-length run are such repeats.
 
 With ``shortcuts=False`` every candidate is simulated in full by :func:`sim.kernel.evaluate`;
 tests check that both give the same search.
@@ -61,6 +65,7 @@ class _Pending:
     reads: np.ndarray | None = None
     resim: inc.Resimulation | None = None
     index: int = -1  # the candidate's place in a pass of several (propose_flips), else -1
+    unreachable: bool = False  # a flip of a node with no path to an output (changes no trajectory)
 
 
 class FlipEvaluator:
@@ -97,6 +102,7 @@ class FlipEvaluator:
         self.task = task
         self._incremental = task is None or task.INCREMENTAL
         self._reach = inc.relevant_nodes(self.kn, coupling)  # recomputed when the wiring changes (accept of a rewiring)
+        self._rejected: dict[tuple[int, int], float] = {}  # flip -> the threshold it was rejected early at, since the last change
 
     def _evaluate(self, **kw):
         if self.task is None or self.task.INCREMENTAL:
@@ -108,6 +114,7 @@ class FlipEvaluator:
         self.batch = batch
         self._ref = None
         self._reach = inc.relevant_nodes(self.kn, self.coupling)
+        self._rejected.clear()
         # the incremental re-simulation, where it pays (every scheme is exact: inc.supports; inc.worthwhile)
         if self.shortcuts and self._incremental and inc.worthwhile(batch):
             self._reference()
@@ -137,7 +144,7 @@ class FlipEvaluator:
         Returns
         -------
         status : int
-            :data:`EVALUATED`, :data:`REJECTED_EARLY` or :data:`UNREAD`.
+            :data:`EVALUATED`, :data:`REJECTED_EARLY`, :data:`UNREAD` or :data:`UNREACHABLE`.
         error : float
             The candidate's mean error (``nan`` when rejected early).
 
@@ -155,6 +162,11 @@ class FlipEvaluator:
             p.kind = "unreachable"
             p.error, p.trials = self.error, self.trial_errors
             return UNREACHABLE, self.error
+        if threshold <= self._rejected.get((node, row), -np.inf):  # rejected before, at this threshold or a higher one
+            if self._ref is not None:
+                self._masks[node, row] ^= _FULL  # (as for every flip: reject() undoes it)
+            self.steps_full += self.batch.n * self.batch.steps
+            return REJECTED_EARLY, float("nan")
         if self._ref is not None:
             self._masks[node, row] ^= _FULL
             # (most candidates are rejected: their changed steps are not kept; accept() re-simulates an accepted one)
@@ -163,6 +175,7 @@ class FlipEvaluator:
             self._count(res.steps_simulated)
             p.resim = res
             if res.rejected:
+                self._rejected[(node, row)] = threshold
                 return REJECTED_EARLY, float("nan")
             if res.affected == 0:
                 p.error, p.trials = self.error, self.trial_errors
@@ -175,7 +188,10 @@ class FlipEvaluator:
             self.steps_full += self.batch.n * self.batch.steps
             p.error, p.trials, p.sums, p.reads = self.error, self.trial_errors, self.sums, self.reads
             return UNREAD, self.error
-        return self._partial(p, threshold, None if affected.size == self.batch.n else affected)
+        status, err = self._partial(p, threshold, None if affected.size == self.batch.n else affected)
+        if status == REJECTED_EARLY:
+            self._rejected[(node, row)] = threshold
+        return status, err
 
     @property
     def speculation_width(self) -> int:
@@ -200,12 +216,15 @@ class FlipEvaluator:
         for c, ((node, row), r, threshold) in enumerate(zip(cands, res, thresholds)):
             # (an unreachable node's flip counts no steps, as one by one; like the candidates after an accepted
             # one, its lanes in the pass are the price of speculation)
-            self._count(r.steps_simulated if self._reach[node] else 0)
+            known = self._reach[node] and threshold <= self._rejected.get((int(node), int(row)), -np.inf)
+            self._count(r.steps_simulated if self._reach[node] and not known else 0)
             p = _Pending("flip", int(node), int(row), resim=r, index=c)
             if r.rejected:
+                self._rejected[(int(node), int(row))] = max(threshold, self._rejected.get((int(node), int(row)), -np.inf))
                 out.append((REJECTED_EARLY, float("nan")))
                 continue
             if not self._reach[node]:  # (simulated in the pass, merged at once: the same error, labelled as one by one)
+                p.unreachable = True
                 p.error, p.trials = self.error, self.trial_errors
                 out.append((UNREACHABLE, self.error))
             elif r.affected == 0:
@@ -264,6 +283,8 @@ class FlipEvaluator:
         if p.kind == "unreachable":  # the tables (and masks) hold the flip already; nothing else changes
             self._pending = None
             return
+        if not p.unreachable:
+            self._rejected.clear()  # the trajectories (or the tables they read) changed
         if self._ref is not None:
             if p.index >= 0:  # from a pass of several: the flip is applied now
                 self.kn.tables[p.node, p.row] ^= 1
