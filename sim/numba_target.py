@@ -13,7 +13,8 @@ operations of the scalar code in the same order (the tests compare the kernels w
 runner bit for bit at whatever width the machine gets).  numba keeps machine code compiled for other
 CPU features apart in its cache.
 
-Left as they are: a ``NUMBA_CPU_NAME`` or ``NUMBA_CPU_FEATURES`` set by the user, a numba that has
+Left as they are: a ``NUMBA_CPU_NAME`` or ``NUMBA_CPU_FEATURES`` set by the user (a features string
+ending in ``-prefer-256-bit`` counts as ours and is computed again for the CPU at hand), a numba that has
 already set up its CPU target in this process (its features are fixed from then on), and
 ``BNROBOTICS_VECTOR_WIDTH=256``, which keeps LLVM's default (for comparisons).
 """
@@ -26,6 +27,7 @@ import sys
 __all__ = ["configure", "features"]
 
 _SETTING = "BNROBOTICS_VECTOR_WIDTH"
+_MARK = ",-prefer-256-bit"
 
 
 def features(host: str) -> str | None:
@@ -38,27 +40,32 @@ def features(host: str) -> str | None:
     """
     if "+avx512f" not in host.split(","):
         return None
-    return f"{host},-prefer-256-bit"
+    return host + _MARK
 
 
 def configure() -> str | None:
     """Give numba the feature string of :func:`features` (idempotent); returns it, or None when left alone.
 
-    Call right after importing numba, before any function is compiled or loaded from the cache.
+    Call right after importing numba, before any function is compiled or loaded from the cache.  A string of
+    ours inherited from another process (worker processes inherit it; a batch system may carry it to another
+    machine) is computed again for this CPU, so that no machine compiles for features it lacks.
     """
     if os.environ.get("NUMBA_CPU_NAME") or os.environ.get(_SETTING, "").strip() == "256":
         return None
     env = os.environ.get("NUMBA_CPU_FEATURES")
-    if env:  # the user's, or ours from an earlier call (in this process or the parent of a worker)
-        return env if env.endswith(",-prefer-256-bit") else None
+    if env and not env.endswith(_MARK):
+        return None  # the user's own
     config = sys.modules.get("numba.core.config")
     registry = sys.modules.get("numba.core.registry")
     if config is None or (registry is not None and "_toplevel_target_context" in vars(registry.cpu_target)):
-        return None  # numba not imported, or its CPU target (and so its features) already set up
+        return env or None  # numba not imported, or its CPU target (and so its features) already set up
     import llvmlite.binding as ll
 
     chosen = features(ll.get_host_cpu_features().flatten())
     if chosen is None:
+        if env:  # ours, from a process on a CPU with AVX-512: not for this one
+            del os.environ["NUMBA_CPU_FEATURES"]
+            config.CPU_FEATURES = None
         return None
     # the variable too: numba re-reads its settings from the environment when that changes, and workers inherit it
     os.environ["NUMBA_CPU_FEATURES"] = chosen

@@ -52,6 +52,13 @@ def test_the_users_settings_are_kept():
     assert _run(PROBE, NUMBA_CPU_NAME="generic") in ("None", "")
 
 
+def test_a_string_of_ours_from_another_cpu_is_computed_again():
+    """A worker on another machine (a batch system carrying the environment) compiles for its own CPU."""
+    other = "+sse2,+avx2,+avx512f,+made-up-feature,-prefer-256-bit"
+    host = _host()
+    assert _run(PROBE, NUMBA_CPU_FEATURES=other) == (host + ",-prefer-256-bit" if "+avx512f" in host.split(",") else "None")
+
+
 def test_a_numba_that_compiled_already_is_left_alone():
     code = "import numba\nnumba.njit(lambda x: x + 1)(1)\n" + PROBE
     assert _run(code) == "None"
