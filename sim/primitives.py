@@ -37,7 +37,8 @@ _numba_target.configure()  # before anything is compiled: 512-bit vectors where 
 
 __all__ = [
     "FULL", "Physics", "Wiring", "Trials", "Net", "physics", "wiring", "trial_arrays", "net_arrays", "pivot_table",
-    "drive", "sense_light", "advance_phase", "score", "tree3", "node_value", "all_k3", "update", "pack3", "update3", "track_node", "track_reads", "flush_reads",
+    "drive", "sense_light", "advance_phase", "score", "tree3", "node_value", "all_k3", "update", "pack3", "update3",
+    "track_node", "track_reads", "flush_reads",
     "lanes", "lane_sectors", "code_values", "light_words", "lane_bits", "lane_word", "popcount", "lane_wheels", "lane_moves",
     "wheel_speeds", "table_masks", "record_final",
 ]
