@@ -19,6 +19,7 @@ Two entry points share one loop:
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 
 import numba
@@ -199,6 +200,34 @@ def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
     return sums, simulated, False
 
 
+# What a call that records nothing passes (shared: the kernel never writes an empty array); building these
+# and the world's and coupling's records on every call was about 60 us of an `evaluate` of ~100 us of
+# simulation (docs/performance.md, seventh session).
+_E3 = np.zeros((0, 0, 0), dtype=np.uint8)
+_E2 = np.zeros((0, 0), dtype=np.uint8)
+_NO_RECORD = Record(False, _E3, np.zeros((0, 0, 0)), _E2, _E2, _E2, _E2, _E2, np.zeros((0, 5)), np.zeros((0, 0, 0), dtype=np.uint64))
+_NO_READS = np.zeros((0, 0, 0), dtype=np.bool_)
+_ALL_TRIALS: dict[int, np.ndarray] = {}  # n -> arange(n): the trial selection of a whole batch
+
+
+@functools.lru_cache(maxsize=64)
+def _physics(world: WorldConfig) -> pr.Physics:
+    return pr.physics(world)
+
+
+@functools.lru_cache(maxsize=64)
+def _wiring(coupling: Coupling) -> pr.Wiring:
+    return pr.wiring(coupling)
+
+
+def _records(world, coupling):
+    """The (cached) :class:`sim.primitives.Physics` and :class:`sim.primitives.Wiring` records (built anew for an unhashable configuration)."""
+    try:
+        return _physics(world), _wiring(coupling)
+    except TypeError:
+        return pr.physics(world), pr.wiring(coupling)
+
+
 def _call(
     kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig, *,
     record: bool, track: bool, bound: float | None, trials: np.ndarray | None = None, known_lb: float = 0.0,
@@ -209,20 +238,27 @@ def _call(
     d = batch.draws
     if d is not None and (d.order.size and d.order.shape[2] != N or d.flips.size and d.scheme.per_node and d.flips.shape[2] != N):
         raise ParameterError(f"The batch's update draws are for {d.order.shape[2] or d.flips.shape[2]} nodes; the network has {N}.")
-    shape = (n, T) if record else (0, 0)
-    r_states = np.zeros((n, T, N) if record else (0, 0, 0), dtype=np.uint8)
-    r_pose = np.zeros((n, T, 5) if record else (0, 0, 0))  # x, y, theta, cos theta, sin theta
-    r_sector, r_sound, r_left, r_right, r_score = (np.zeros(shape, dtype=np.uint8) for _ in range(5))
-    r_final = np.zeros((n, 5) if record else (0, 5))
-    reads = np.zeros((n, *kn.tables.shape) if track else (0, 0, 0), dtype=np.bool_)
-    sel = np.arange(n, dtype=np.int64) if trials is None else np.asarray(trials, dtype=np.int64)
+    if record or step_reads is not None:
+        shape = (n, T) if record else (0, 0)
+        out = (np.zeros((n, T, N) if record else (0, 0, 0), dtype=np.uint8),
+               np.zeros((n, T, 5) if record else (0, 0, 0)),  # x, y, theta, cos theta, sin theta
+               *(np.zeros(shape, dtype=np.uint8) for _ in range(5)), np.zeros((n, 5) if record else (0, 5)))
+        rec = Record(record, *out, np.zeros((0, 0, 0), dtype=np.uint64) if step_reads is None else step_reads)
+    else:
+        rec, out = _NO_RECORD, None
+    reads = np.zeros((n, *kn.tables.shape), dtype=np.bool_) if track else _NO_READS
+    if trials is None:
+        sel = _ALL_TRIALS.get(n)
+        if sel is None:
+            sel = _ALL_TRIALS.setdefault(n, np.arange(n, dtype=np.int64))
+    else:
+        sel = np.asarray(trials, dtype=np.int64)
+    P, W = _records(world, coupling)
     sums, simulated, rejected = interruptible(
-        _run, pr.net_arrays(kn), pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world), None if d is None else draws_record(d),
-        Record(record, r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final,
-               np.zeros((0, 0, 0), dtype=np.uint64) if step_reads is None else step_reads),
+        _run, pr.net_arrays(kn), W, pr.trial_arrays(batch), P, None if d is None else draws_record(d), rec,
         Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), T,
     )
-    return sums, simulated, rejected, reads, (r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final)
+    return sums, simulated, rejected, reads, out
 
 
 def simulate(
