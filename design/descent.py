@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from design.config import DesignConfig
-from design.evaluator import REJECTED_EARLY, FlipEvaluator
+from design.evaluator import REJECTED_EARLY, UNREACHABLE, FlipEvaluator
 from design.objective import TrialSets, make_sets
 from sim.kernel import kernel_network
 from sim.network import BooleanNetwork, random_network
@@ -127,6 +127,67 @@ def _restart(ev: FlipEvaluator, moves: np.random.Generator, method: str, kick: i
     ev.set_batch(ev.batch)
 
 
+def _speculate(ev: FlipEvaluator, iterations: int, moves, method: str, free, sizes, width: int, at, total: int,
+               temperature: float, record) -> None:
+    """One phase of flips, several re-simulated in one pass (``run_descent(speculate=True)``), with the history of
+    the one-by-one search.
+
+    The phase's moves do not depend on the search, so they are drawn first, in the sequential order.  From
+    the next undecided one, the candidates are scanned up to ``width`` that need a re-simulation
+    (:meth:`FlipEvaluator.flip_kind`); the scan stops before a flip no trial reads (accepting it changes the
+    tables the later candidates' re-simulations may read).  Those candidates run in one pass
+    (:meth:`FlipEvaluator.resimulate_flips`), then every scanned candidate is decided in order, as one by
+    one -- the others without simulation, as :meth:`FlipEvaluator.propose_flip` decides them -- until one
+    is accepted that changes the trajectories; the ones after it are scanned again.  The current error
+    and so every threshold stay those of the scan until then (a flip of a node that reaches no output,
+    always accepted, keeps the error).
+    """
+    props = []
+    for _ in range(iterations):
+        u = moves.random() if method == "annealing" else 0.0
+        node = int(free[moves.integers(free.size)])
+        props.append((u, node, int(moves.integers(sizes[node]))))
+
+    def threshold(j: int, ahead: int = 0) -> float:  # candidate j's, decided ``ahead`` iterations from now
+        if method != "annealing":
+            return ev.error
+        return ev.error - temperature * (1.0 - (at() + ahead) / total) * np.log(1.0 - props[j][0])
+
+    k = 0
+    while k < len(props):
+        sims, end = [], k
+        while end < len(props) and len(sims) < width:
+            _, node, row = props[end]
+            kind = ev.flip_kind(node, row, threshold(end, end - k))
+            if kind == "unread":  # (decided alone: accepted, it changes what later candidates may read)
+                end += end == k
+                break
+            if kind == "simulate":
+                sims.append(end)
+            end += 1
+        results = {}
+        if len(sims) >= 2:
+            thr = [threshold(j, j - k) for j in sims]
+            results = dict(zip(sims, ev.resimulate_flips([props[j][1:] for j in sims], thr)))
+        for j in range(k, end):
+            _, node, row = props[j]
+            thr = threshold(j)
+            res = results.get(j)
+            if res is not None and ev.flip_kind(node, row, thr, reads=False) == "simulate":  # (not a repeat of one just rejected)
+                status, cand = ev.propose_resimulated(node, row, thr, res)
+            else:
+                status, cand = ev.propose_flip(node, row, thr)
+            accepted = status != REJECTED_EARLY and cand <= thr
+            if accepted:
+                ev.accept()
+            else:
+                ev.reject()
+            record(0, node, row, -1, status, cand, accepted)
+            k = j + 1
+            if accepted and status != UNREACHABLE:
+                break
+
+
 def run_descent(
     config: DesignConfig,
     seed: int,
@@ -199,27 +260,7 @@ def run_descent(
             it += 1
 
         if width >= 2:
-            # speculation: the phase's moves do not depend on the search, so draw them all (in the sequential
-            # order), then evaluate `width` of them in one pass against the current network; the first
-            # accepted one wins and the ones after it are evaluated again against the new current network.
-            props = []
-            for _ in range(phase.iterations):
-                u = moves.random() if method == "annealing" else 0.0
-                node = int(free[moves.integers(free.size)])
-                props.append((u, node, int(moves.integers(sizes[node]))))
-            k = 0
-            while k < len(props):
-                window = props[k : k + width]
-                thresholds = [ev.error if method != "annealing" else
-                              ev.error - config.temperature * (1.0 - (it + i) / total) * np.log(1.0 - u)
-                              for i, (u, _, _) in enumerate(window)]
-                results = ev.propose_flips([(node, row) for _, node, row in window], thresholds)
-                for i, (status, cand) in enumerate(results):
-                    accepted = status != REJECTED_EARLY and cand <= thresholds[i]
-                    if accepted:
-                        ev.accept()
-                    record(0, window[i][1], window[i][2], -1, status, cand, accepted)
-                k += len(results)
+            _speculate(ev, phase.iterations, moves, method, free, sizes, width, lambda: it, total, config.temperature, record)
             continue
         for _ in range(phase.iterations):
             if method in ("restarts", "ils") and stale >= config.patience:

@@ -64,8 +64,6 @@ class _Pending:
     sums: np.ndarray | None = None
     reads: np.ndarray | None = None
     resim: inc.Resimulation | None = None
-    index: int = -1  # the candidate's place in a pass of several (propose_flips), else -1
-    unreachable: bool = False  # a flip of a node with no path to an output (changes no trajectory)
 
 
 class FlipEvaluator:
@@ -198,46 +196,45 @@ class FlipEvaluator:
         """How many flips :meth:`propose_flips` evaluates in one pass (0: it cannot: no incremental reference, or update draws)."""
         return inc.max_candidates(self.batch.n) if self._ref is not None and self.batch.draws is None else 0
 
-    def propose_flips(self, cands, thresholds) -> list[tuple[int, float]]:
-        """Evaluate the flips ``cands`` (``(node, row)`` pairs, at most :attr:`speculation_width`) in one pass,
-        each against the current network with its own ``threshold``, as :meth:`propose_flip` would one after
-        the other while each is rejected.
+    def flip_kind(self, node: int, row: int, threshold: float, *, reads: bool = True) -> str:
+        """How :meth:`propose_flip` would decide the flip of ``(node, row)`` now: ``"known"`` (without simulation:
+        the node reaches no output, or the flip was rejected early before at this threshold or a higher one),
+        ``"unread"`` (no stored trajectory reads the entry; not looked for with ``reads=False``) or
+        ``"simulate"``.  Needs :attr:`speculation_width`."""
+        if not self._reach[node] or threshold <= self._rejected.get((int(node), int(row)), -np.inf):
+            return "known"
+        return "simulate" if not reads or inc.entry_read(self._ref, self.kn, node, row) else "unread"
 
-        Returns the ``(status, error)`` of the candidates up to and including the first accepted one (not
-        rejected early and ``error <= threshold``); the candidates after it are not decided (their network is
-        not the current one).  When the last one returned is accepted, call :meth:`accept` next; the tables
-        are never changed for a rejected candidate, so there is nothing to undo.
+    def resimulate_flips(self, cands, thresholds) -> list[inc.Resimulation]:
+        """Re-simulate the flips ``cands`` (``(node, row)`` pairs, at most :attr:`speculation_width`, each of kind
+        ``"simulate"``) in one pass, each against the current network with its own ``threshold``.
+
+        Nothing is decided or counted: hand each result to :meth:`propose_resimulated` in the search's order
+        while the current network is the one of the pass -- until a candidate is accepted (other than a flip
+        of a node that reaches no output: those change no trajectory the others' results depend on).
         """
         if self._scratch_many is None:
             self._scratch_many = inc.new_scratch_many(self._ref)
-        res = inc.resimulate_many(self.kn, self.batch, self._ref, np.array(cands, dtype=np.int64), self._masks,
-                                  self._scratch_many, np.array(thresholds, dtype=np.float64))
-        out = []
-        for c, ((node, row), r, threshold) in enumerate(zip(cands, res, thresholds)):
-            # (an unreachable node's flip counts no steps, as one by one; like the candidates after an accepted
-            # one, its lanes in the pass are the price of speculation)
-            known = self._reach[node] and threshold <= self._rejected.get((int(node), int(row)), -np.inf)
-            self._count(r.steps_simulated if self._reach[node] and not known else 0)
-            p = _Pending("flip", int(node), int(row), resim=r, index=c)
-            if r.rejected:
-                self._rejected[(int(node), int(row))] = max(threshold, self._rejected.get((int(node), int(row)), -np.inf))
-                out.append((REJECTED_EARLY, float("nan")))
-                continue
-            if not self._reach[node]:  # (simulated in the pass, merged at once: the same error, labelled as one by one)
-                p.unreachable = True
-                p.error, p.trials = self.error, self.trial_errors
-                out.append((UNREACHABLE, self.error))
-            elif r.affected == 0:
-                p.error, p.trials = self.error, self.trial_errors
-                out.append((UNREAD, self.error))
-            else:
-                p.trials = errors_from_sums(r.sums, self.batch.coef)
-                p.error = float(np.mean(p.trials))
-                out.append((EVALUATED, p.error))
-            if p.error <= threshold:
-                self._pending = p
-                break
-        return out
+        return inc.resimulate_many(self.kn, self.batch, self._ref, np.array(cands, dtype=np.int64), self._masks,
+                                   self._scratch_many, np.array(thresholds, dtype=np.float64), store=False)
+
+    def propose_resimulated(self, node: int, row: int, threshold: float, res: inc.Resimulation) -> tuple[int, float]:
+        """:meth:`propose_flip` with the candidate's re-simulation ``res`` from :meth:`resimulate_flips` (the same
+        status, error and counts); call :meth:`accept` or :meth:`reject` next."""
+        self.kn.tables[node, row] ^= 1
+        self._masks[node, row] ^= _FULL
+        p = _Pending("flip", int(node), int(row), resim=res)
+        self._pending = p
+        self._count(res.steps_simulated)
+        if res.rejected:
+            self._rejected[(int(node), int(row))] = threshold
+            return REJECTED_EARLY, float("nan")
+        if res.affected == 0:
+            p.error, p.trials = self.error, self.trial_errors
+            return UNREAD, self.error
+        p.trials = errors_from_sums(res.sums, self.batch.coef)
+        p.error = float(np.mean(p.trials))
+        return EVALUATED, p.error
 
     def propose_rewire(self, node: int, slot: int, regulator: int, threshold: float) -> tuple[int, float]:
         """Apply the rewiring of regulator ``slot`` of ``node`` to ``regulator`` and evaluate it in full."""
@@ -283,14 +280,9 @@ class FlipEvaluator:
         if p.kind == "unreachable":  # the tables (and masks) hold the flip already; nothing else changes
             self._pending = None
             return
-        if not p.unreachable:
-            self._rejected.clear()  # the trajectories (or the tables they read) changed
+        self._rejected.clear()  # the trajectories (or the tables they read) changed
         if self._ref is not None:
-            if p.index >= 0:  # from a pass of several: the flip is applied now
-                self.kn.tables[p.node, p.row] ^= 1
-                self._masks[p.node, p.row] ^= _FULL
-                inc.commit_many(p.resim, p.index, self._ref, self._scratch_many, self.batch)
-            elif p.kind == "flip":
+            if p.kind == "flip":
                 res = p.resim
                 if res.affected and not res.stored:  # the same pass again, its changed steps kept (no bound: it was accepted)
                     res = inc.resimulate(self.kn, self.batch, self.coupling, self.world, self._ref, p.node, p.row, self._masks,

@@ -36,7 +36,8 @@ from sim.trials import TrialBatch
 from sim.update_kernel import draws_record, scheme_update
 from sim.world import WorldConfig
 
-__all__ = ["Reference", "record_reference", "resimulate", "commit", "Resimulation", "MAX_TRIALS", "MIN_UPDATES", "supports", "worthwhile", "flip_words"]
+__all__ = ["Reference", "record_reference", "resimulate", "commit", "Resimulation", "MAX_TRIALS", "MIN_UPDATES", "supports", "worthwhile", "flip_words",
+           "entry_read", "resimulate_many", "commit_many", "max_candidates"]
 
 MAX_TRIALS = 64
 """At most one 64-bit word of trials."""
@@ -78,6 +79,8 @@ class Reference:
     entry: tuple | None = None
     """(key, records, entry point) of :func:`resimulate`'s compiled call, built on its first call (the records of
     the network, masks and scratch arrays it was given, and :func:`sim.kernel.entry_point` for their types)."""
+    entry_many: tuple | None = None
+    """The same for :func:`resimulate_many`."""
     flipw: np.ndarray | None = None
     """The batch's update flips as words (:func:`flip_words`), or None (the deterministic update)."""
     draws: tuple | None = None
@@ -137,6 +140,24 @@ def _stored_reads(words, regs, is_input, node, row, k, t, valid):  # pragma: no 
         else:
             m &= ~w
     return m
+
+
+@numba.njit(cache=True, nogil=True)
+def _read_anywhere(words, regs, kdeg, is_input, node, row, n):  # pragma: no cover - compiled
+    """Whether some trial reads entry ``(node, row)`` at some step of the stored trajectories ``words`` (synchronous)."""
+    valid = _FULL if n == 64 else (np.uint64(1) << np.uint64(n)) - np.uint64(1)
+    for t in range(1, words.shape[0]):
+        if _stored_reads(words, regs, is_input, node, row, kdeg[node], t, valid) != 0:
+            return True
+    return False
+
+
+def entry_read(ref: Reference, kn: KernelNetwork, node: int, row: int) -> bool:
+    """Whether some trial of the reference reads entry ``(node, row)`` of ``kn`` (the deterministic synchronous
+    update, as :func:`resimulate_many` needs): a flip that no trial reads leaves every stored trajectory as it is."""
+    if ref.flipw is not None or ref.draws is not None:
+        raise ParameterError("entry_read needs the deterministic synchronous update; this reference has update draws.")
+    return bool(_read_anywhere(ref.words, kn.regs, kn.k, ref.records[0], int(node), int(row), ref.sums.shape[0]))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -602,17 +623,26 @@ def new_scratch_many(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return (np.zeros_like(ref.words), np.zeros((T2, 5, 64)), np.zeros_like(ref.score), np.zeros(ref.words.shape[0], dtype=np.uint64), _EMPTY_READS)
 
 
+@numba.njit(cache=True, nogil=True)
+def lane_stride(n: int) -> int:  # pragma: no cover - compiled (and called from Python)
+    """The lanes between two candidates' first trials in a pass of ``max_candidates(n)``: ``n`` rounded up to a
+    multiple of 16 where they still fit the word (30 trials: candidates at lanes 0 and 32), else ``n``; the SIMD
+    loops of a step then cover only the candidates with active lanes."""
+    s = (n + 15) & ~15
+    return s if (64 // n) * s <= 64 else n
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
-def _spread(w, n, G):  # pragma: no cover - compiled
-    """The trial word ``w`` (n lanes) repeated for each of the G candidates."""
+def _spread(w, s, G):  # pragma: no cover - compiled
+    """The trial word ``w`` repeated for each of the G candidates, ``s`` lanes apart (:func:`lane_stride`)."""
     out = w
     for c in range(1, G):
-        out |= w << np.uint64(c * n)
+        out |= w << np.uint64(c * s)
     return out
 
 
 @numba.njit(cache=True, nogil=True)
-def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  # pragma: no cover - compiled
+def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, store):  # pragma: no cover - compiled
     regs, kdeg, base_masks, free = net
     G = cands.shape[0]
     n = R.sums.shape[0]
@@ -620,15 +650,15 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
     N = kdeg.size
     one = np.uint64(1)
     valid = _FULL if n == 64 else (one << np.uint64(n)) - one
-    GN = G * n
+    s = lane_stride(n)
     trial = np.zeros(64, dtype=np.int64)
     group = np.zeros(64, dtype=np.int64)
     gmask = np.zeros(G, dtype=np.uint64)
     for c in range(G):
-        gmask[c] = valid << np.uint64(c * n)
+        gmask[c] = valid << np.uint64(c * s)
         for jj in range(n):
-            trial[c * n + jj] = jj
-            group[c * n + jj] = c
+            trial[c * s + jj] = jj
+            group[c * s + jj] = c
     masks = base_masks.copy()
     for c in range(G):
         masks[cands[c, 0], cands[c, 1]] ^= gmask[c]
@@ -648,7 +678,7 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
         for t in range(1, T + 1):
             m = _stored_reads(R.words, regs, is_input, node, row, k, t, valid)
             if m != 0:
-                reads[t] |= m << np.uint64(c * n)
+                reads[t] |= m << np.uint64(c * s)
                 fresh = m & ~aff
                 while fresh:
                     j, bit = _lowest_lane(fresh)
@@ -696,7 +726,6 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
     sc = np.zeros(64, dtype=np.bool_)
     lwords = np.zeros(4, dtype=np.uint64)
     cv = pr.code_values(W.code)
-    L = pr.lanes(GN)
     active = np.uint64(0)
     for t in range(t0, T + 1):
         if alive == 0:
@@ -712,7 +741,7 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
                 break
             continue
         if active != 0:
-            pt = _spread(R.perturbed[t], n, G) & active
+            pt = _spread(R.perturbed[t], s, G) & active
             while pt:
                 j, bit = _lowest_lane(pt)
                 pt ^= bit
@@ -721,16 +750,26 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
             diff = np.uint64(0)  # (the relevant nodes alone decide: relevant_nodes)
             for fi in range(R.relevant.size):
                 i = R.relevant[fi]
-                diff |= words[i] ^ _spread(R.words[t - 1, i], n, G)
+                diff |= words[i] ^ _spread(R.words[t - 1, i], s, G)
             same = np.uint64(0)
             a = active & ~diff
-            while a:
-                j, bit = _lowest_lane(a)
-                a ^= bit
-                tj = trial[j]
-                if (xs[j] == R.pose[t, 0, tj] and ys[j] == R.pose[t, 1, tj] and ths[j] == R.pose[t, 2, tj]
-                        and cs[j] == R.pose[t, 3, tj] and sn[j] == R.pose[t, 4, tj]):
-                    same |= bit
+            if pr.popcount(a) <= SPARSE:
+                while a:
+                    j, bit = _lowest_lane(a)
+                    a ^= bit
+                    tj = trial[j]
+                    if (xs[j] == R.pose[t, 0, tj] and ys[j] == R.pose[t, 1, tj] and ths[j] == R.pose[t, 2, tj]
+                            and cs[j] == R.pose[t, 3, tj] and sn[j] == R.pose[t, 4, tj]):
+                        same |= bit
+            else:  # (as in _resim: every lane of the candidates concerned, in SIMD loops)
+                for c in range(G):
+                    if a & gmask[c]:
+                        o = c * s
+                        for jj in range(min(pr.lanes(n), 64 - o)):
+                            eq = ((xs[o + jj] == R.pose[t, 0, jj]) & (ys[o + jj] == R.pose[t, 1, jj]) & (ths[o + jj] == R.pose[t, 2, jj])
+                                  & (cs[o + jj] == R.pose[t, 3, jj]) & (sn[o + jj] == R.pose[t, 4, jj]))
+                            same |= np.uint64(eq) << np.uint64(o + jj)
+                same &= a
             merged = active & same
             while merged:
                 j, bit = _lowest_lane(merged)
@@ -746,7 +785,7 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
             join = reads_t & ~active
         if join != 0:
             for i in range(N):
-                words[i] = (words[i] & ~join) | (_spread(R.words[t - 1, i], n, G) & join)
+                words[i] = (words[i] & ~join) | (_spread(R.words[t - 1, i], s, G) & join)
             a = join
             while a:
                 j, bit = _lowest_lane(a)
@@ -760,9 +799,17 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
             active |= join
         if active == 0:
             continue
+        lo = 64
+        hi = 0
         for c in range(G):
             if active & gmask[c]:
                 last[c] = t
+                lo = min(lo, c * s)
+                hi = max(hi, c * s + n)
+        lo &= ~15  # the SIMD loops cover lanes lo .. hi - 1: the candidates with active lanes (multiples of 16)
+        hi = min(64, (hi + 15) & ~15)
+        ml = hi - lo
+        slo = np.uint64(lo)
         S.active[t] = active
         sparse = pr.popcount(active) <= SPARSE
         if sparse:
@@ -777,16 +824,18 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
                     if (cv[b] >> np.uint64(sec)) & one:
                         lwords[b] |= bit
         else:
-            pr.lane_sectors(xs, ys, cs, sn, GN, P, secs)
+            pr.lane_sectors(xs[lo:], ys[lo:], cs[lo:], sn[lo:], ml, P, secs[lo:])
             if P.noisy:
-                for j in range(GN):
+                for j in range(lo, hi):
                     secs[j] = pr.sense(secs[j], tr.sector_offset[trial[j], t - 1])
-            pr.light_words(secs, GN, cv, lwords)
+            pr.light_words(secs[lo:], ml, cv, lwords)
+            for b in range(4):
+                lwords[b] <<= slo
         keep = ~active
-        words[W.sound] = (words[W.sound] & keep) | (_spread(R.sound[t], n, G) & active)
+        words[W.sound] = (words[W.sound] & keep) | (_spread(R.sound[t], s, G) & active)
         for b in range(4):
             words[W.light[b]] = (words[W.light[b]] & keep) | (lwords[b] & active)
-        a = active
+        a = active if store else np.uint64(0)
         while a:
             j, bit = _lowest_lane(a)
             a ^= bit
@@ -801,11 +850,12 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
             pr.update(words, new, regs, kdeg, masks, free, buf)
             for i in range(N):
                 words[i] = new[i]
-        for i in range(N):
-            S.words[t, i] = words[i]
-        pr.lane_bits(_spread(R.odd[t], n, G), GN, par)
+        if store:
+            for i in range(N):
+                S.words[t, i] = words[i]
+        pr.lane_bits(_spread(R.odd[t], s, G) >> slo, ml, par[lo:])
         if P.noisy or sparse:
-            pr.lane_wheels(words[W.left], words[W.right], GN, lw, rw)
+            pr.lane_wheels(words[W.left] >> slo, words[W.right] >> slo, ml, lw[lo:], rw[lo:])
             a = active
             while a:
                 j, bit = _lowest_lane(a)
@@ -815,25 +865,32 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total):  
                 xs[j], ys[j], ths[j], cs[j], sn[j] = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
                 sc[j] = pr.score(before, pr.dist2(xs[j], ys[j], P.light_x, P.light_y), par[j])
         else:
-            pr.lane_moves(xs, ys, ths, cs, sn, words[W.left], words[W.right], GN, P, par, sc)
-        sw = pr.lane_word(sc, GN) & active
-        S.score[t] = sw
-        d = (sw ^ _spread(R.score[t], n, G)) & active
+            pr.lane_moves(xs[lo:], ys[lo:], ths[lo:], cs[lo:], sn[lo:], words[W.left] >> slo, words[W.right] >> slo, ml, P, par[lo:],
+                          sc[lo:])
+        sw = (pr.lane_word(sc[lo:], ml) << slo) & active
+        if store:
+            S.score[t] = sw
+        d = (sw ^ _spread(R.score[t], s, G)) & active
         while d:
             j, bit = _lowest_lane(d)
             d ^= bit
             tj = trial[j]
             sums[group[j], tj, R.phase[t, tj]] += 1 if sw & bit else -1
         if use_bound:
-            z = active & ~sw
-            while z:
-                j, bit = _lowest_lane(z)
-                z ^= bit
-                tj = trial[j]
-                lb[group[j]] += tr.coef[tj, R.phase[t, tj]]
+            for c in range(G):  # (each candidate's sum in a register, its lanes in the order of a pass of its own)
+                z = active & ~sw & gmask[c]
+                if z == 0:
+                    continue
+                acc = lb[c]
+                while z:
+                    j, bit = _lowest_lane(z)
+                    z ^= bit
+                    tj = trial[j]
+                    acc += tr.coef[tj, R.phase[t, tj]]
+                lb[c] = acc
         for c in range(G):
             simulated[c] += pr.popcount(active & gmask[c])
-        if t == T:
+        if store and t == T:
             a = active
             while a:
                 j, bit = _lowest_lane(a)
@@ -879,14 +936,16 @@ def _commit_lanes(first, last, shift, S, R):  # pragma: no cover - compiled
 
 def resimulate_many(
     kn: KernelNetwork, batch: TrialBatch, ref: Reference, cands: np.ndarray, masks: np.ndarray, scratch: tuple,
-    bounds: np.ndarray | None = None,
+    bounds: np.ndarray | None = None, *, store: bool = True,
 ) -> list[Resimulation]:
     """:func:`resimulate` of each candidate ``cands[c] = (node, row)`` (each a one-entry change of the
     reference network ``kn``, whose ``masks`` are unchanged), all in one pass; at most
     :func:`max_candidates` of them.  ``bounds[c]`` is candidate c's bound (None: none).
 
     The results are those of :func:`resimulate` called on each alone (tests check it); :func:`commit_many`
-    makes one of them the reference.  ``scratch`` comes from :func:`new_scratch_many`.
+    makes one of them the reference (with ``store=True``; ``store=False`` keeps no changed steps, as for
+    :func:`resimulate`: the accepted candidate is then re-simulated alone before its :func:`commit`).
+    ``scratch`` comes from :func:`new_scratch_many`.
     """
     cands = np.ascontiguousarray(cands, dtype=np.int64).reshape(-1, 2)
     G = cands.shape[0]
@@ -897,17 +956,21 @@ def resimulate_many(
     scratch[3][:] = 0
     is_input, wiring, trials, physics = ref.records
     bt = np.zeros(G) if bounds is None else (np.asarray(bounds, dtype=np.float64) + BOUND_MARGIN) * batch.n
-    sums, affected, rejected, simulated, first, last = interruptible(
-        _resim_many, cands, pr.Net(kn.regs, kn.k, masks, kn.free), is_input, wiring, trials, physics,
-        _ref_arrays(ref), _Scratch(*scratch), bounds is not None, bt,
-    )
+    key = (id(kn.regs), id(kn.k), id(kn.free), id(masks), id(scratch[0]))
+    if ref.entry_many is None or ref.entry_many[0] != key:  # as resimulate: the records built and dispatched once
+        rec = (pr.Net(kn.regs, kn.k, masks, kn.free), is_input, wiring, trials, physics, _ref_arrays(ref), _Scratch(*scratch))
+        ref.entry_many = (key, rec, entry_point(_resim_many, (cands, *rec, bounds is not None, bt, bool(store))))
+    _, rec, fn = ref.entry_many
+    sums, affected, rejected, simulated, first, last = interruptible(fn, cands, *rec, bounds is not None, bt, bool(store))
     return [Resimulation(sums[c], int(affected[c]), bool(rejected[c]), int(simulated[c]),
-                         int(first[c]) if affected[c] else 0, int(last[c]) if affected[c] else 0) for c in range(G)]
+                         int(first[c]) if affected[c] else 0, int(last[c]) if affected[c] else 0, bool(store)) for c in range(G)]
 
 
 def commit_many(res: Resimulation, index: int, ref: Reference, scratch: tuple, batch: TrialBatch) -> None:
-    """Make candidate ``index`` of a :func:`resimulate_many` pass (its result ``res``) the reference."""
+    """Make candidate ``index`` of a :func:`resimulate_many` pass (its result ``res``, stored) the reference."""
+    if res.affected and not res.stored:
+        raise ParameterError("commit_many needs the candidate's changed steps: a pass with store=True.")
     if res.affected:
-        _commit_lanes(res.first, res.last, index * batch.n, _Scratch(*scratch), _ref_arrays(ref))
+        _commit_lanes(res.first, res.last, index * lane_stride(batch.n), _Scratch(*scratch), _ref_arrays(ref))
         _zero_cum(ref.score, ref.phase, batch.coef, ref.zcum)
     ref.sums[...] = res.sums
