@@ -12,6 +12,8 @@ from design.descent import run_descent
 from sim import Coupling, TaskConfig, WorldConfig, batch_of, make_trials, random_network
 from sim import incremental as inc
 from sim.kernel import kernel_network
+from design.evaluator import REJECTED_EARLY, FlipEvaluator
+from sim.network import BooleanNetwork
 from sim.network_io import load_network
 
 DESIGNED = Path(__file__).parent / "data" / "designed_run001.json"
@@ -43,6 +45,11 @@ def test_resimulate_many_equals_each_candidate_alone(world, n_trials):
         cands = np.array([(int(rng.choice(kn.free)), int(rng.integers(8))) for _ in range(G)])
         bounds = rng.uniform(0.2, 0.8, G) if rng.random() < 0.7 else None
         got = inc.resimulate_many(kn, batch, ref, cands, masks, many, bounds)
+        kept = inc.resimulate_many(kn, batch, ref, cands, masks, inc.new_scratch_many(ref), bounds, store=False)
+        for res, lean in zip(got, kept):  # the same results without the changed steps kept
+            assert (res.affected, res.rejected, res.steps_simulated, res.first, res.last, res.stored) == (
+                lean.affected, lean.rejected, lean.steps_simulated, lean.first, lean.last, not lean.stored)
+            assert np.array_equal(res.sums, lean.sums)
         for g, ((node, row), res) in enumerate(zip(cands, got)):
             kn.tables[node, row] ^= 1
             masks[node, row] ^= inc._FULL
@@ -98,3 +105,73 @@ def test_speculative_search_equals_the_sequential_one_at_paper_length():
     a, b = run_descent(cfg, 11, network=net, speculate=True), run_descent(cfg, 11, network=net, speculate=False)
     _same_search(a, b)
     assert (a.history["status"] == 1).any() and (a.history["accepted"] == 1).any()
+
+
+def test_lane_stride_aligns_candidates_where_they_fit():
+    # 30 trials: candidates at lanes 0 and 32 (the SIMD loops of a step cover only the active ones); 21: 0, 21, 42
+    assert [inc.lane_stride(n) for n in (5, 16, 21, 30, 32, 33, 64)] == [5, 16, 21, 32, 32, 48, 64]
+    assert [inc.max_candidates(n) for n in (5, 16, 21, 30, 32, 33, 64)] == [12, 4, 3, 2, 2, 1, 1]
+
+
+def test_entry_read_and_commit_of_an_unstored_pass():
+    c, w = Coupling(), WorldConfig()
+    task = TaskConfig(steps=200, clap_range=(80, 120))
+    net = random_network(20, 3, rng=8).with_roles(inputs=c.input_nodes, outputs=c.output_nodes)
+    batch = batch_of(make_trials(30, task, 20, 2), task.steps, w)
+    kn = kernel_network(net, c)
+    ref = inc.record_reference(kn, batch, c, w)
+    masks, one = inc.table_masks(kn), inc.new_scratch(ref)
+    read = {True: 0, False: 0}
+    for node in kn.free:
+        for row in range(8):
+            kn.tables[node, row] ^= 1
+            masks[node, row] ^= inc._FULL
+            alone = inc.resimulate(kn, batch, c, w, ref, int(node), int(row), masks, one, store=False)
+            kn.tables[node, row] ^= 1
+            masks[node, row] ^= inc._FULL
+            assert inc.entry_read(ref, kn, node, row) == (alone.affected != 0)
+            read[alone.affected != 0] += 1
+    assert min(read.values()) > 0, read
+    cands = np.array([(int(kn.free[0]), r) for r in range(2)])
+    res = inc.resimulate_many(kn, batch, ref, cands, masks, inc.new_scratch_many(ref), store=False)
+    if res[0].affected:
+        with pytest.raises(ValueError, match="commit_many needs the candidate's changed steps"):
+            inc.commit_many(res[0], 0, ref, inc.new_scratch_many(ref), batch)
+
+
+def _hand_built() -> BooleanNetwork:
+    """12 nodes, the default coupling (0 sound, 1-4 light, 5-6 wheels): 7-9 reach the wheels, 10 and 11 only each other."""
+    regs = [[10, 11, 1], [0, 2, 3], [1, 3, 4], [2, 4, 0], [3, 0, 1],  # 0-4: inputs (the sensors override them)
+            [7, 1, 0], [8, 9, 2], [9, 3, 7], [4, 8, 6], [0, 1, 2],  # 5, 6: wheels; 7, 8, 9
+            [11, 5, 6], [10, 7, 8]]  # 10, 11: read the network, regulate nothing that reaches a wheel
+    rng = np.random.default_rng(11)
+    c = Coupling()
+    return BooleanNetwork(regs, [rng.integers(0, 2, 8).tolist() for _ in regs], inputs=c.input_nodes, outputs=c.output_nodes)
+
+
+def test_flip_kind_says_how_a_flip_would_be_decided():
+    c, w = Coupling(), WorldConfig()
+    task = TaskConfig(steps=150, clap_range=(60, 90))
+    net = _hand_built()
+    ev = FlipEvaluator(kernel_network(net, c), c, w)
+    ev.set_batch(batch_of(make_trials(12, task, net.n, 5), task.steps, w))
+    assert ev.speculation_width == 5
+    assert {ev.flip_kind(node, r, ev.error) for node in (10, 11) for r in range(8)} == {"known"}  # no path to a wheel
+    kinds = {(node, r): ev.flip_kind(node, r, ev.error) for node in (5, 6, 7, 8, 9) for r in range(8)}
+    assert set(kinds.values()) == {"unread", "simulate"}
+    for (node, r), kind in kinds.items():
+        assert ev.flip_kind(node, r, ev.error, reads=False) == "simulate"
+        status, _ = ev.propose_flip(node, r, -1.0)  # a threshold no candidate meets: every simulated one is rejected
+        ev.reject()
+        assert (status == 2) == (kind == "unread")  # UNREAD
+        if status == REJECTED_EARLY:  # rejected early: known at this threshold and below, simulated again above it
+            assert ev.flip_kind(node, r, -1.0) == ev.flip_kind(node, r, -2.0) == "known"
+            assert ev.flip_kind(node, r, ev.error) == "simulate"
+
+
+@pytest.mark.parametrize("method", ["descent", "annealing"])
+def test_speculative_search_equals_the_sequential_one_with_unreachable_nodes(method):
+    cfg = DesignConfig(schedule=paper_schedule((150, 300), steps=(150, 300)), method=method, n_train=12)
+    a, b = (run_descent(cfg, 5, network=_hand_built(), speculate=s) for s in (True, False))
+    _same_search(a, b)
+    assert (a.history["status"] == 3).any() and (a.history["status"] == 1).any()  # UNREACHABLE and REJECTED_EARLY flips
