@@ -175,10 +175,9 @@ def compare_with_descent(task: str, *, runs: int, epochs: int, steps: int, n_tra
     succeeds when its final training error is ``<= threshold``; the counts come with exact
     (Clopper-Pearson) 95 % intervals.
     """
-    from scipy.stats import binomtest
-
-    from design.config import DesignConfig, Phase, task_config
+    from design.config import Phase, task_config
     from design.descent import run_descent
+    from design.stats import count_ci
 
     base = task_config(task, n_nodes=n_nodes, n_train=n_train, n_test=0)
     trials = base.test_task.replace(steps=steps, **({"clap_range": (round(0.5 * steps), round(0.65 * steps))} if task == "clap-light" else {}))
@@ -192,8 +191,7 @@ def compare_with_descent(task: str, *, runs: int, epochs: int, steps: int, n_tra
 
     def summary(errs):
         k = int(np.sum(np.array(errs) <= threshold))
-        ci = binomtest(k, runs).proportion_ci(confidence_level=0.95, method="exact")
-        return {"successes": k, "runs": runs, "ci95": [float(ci.low), float(ci.high)], "median_error": float(np.median(errs)),
+        return {"successes": k, "runs": runs, "ci95": list(count_ci(k, runs)), "median_error": float(np.median(errs)),
                 "errors": [float(e) for e in errs]}
 
     return {"task": task, "epochs": epochs, "steps": steps, "n_train": n_train, "n_nodes": n_nodes, "threshold": threshold,
