@@ -110,6 +110,7 @@ class FlipEvaluator:
     def set_batch(self, batch: TrialBatch) -> float:
         """Switch to a new training batch (a phase change) and re-evaluate the current network."""
         self.batch = batch
+        self._batch_steps = batch.n * batch.steps
         self._ref = None
         self._reach = inc.relevant_nodes(self.kn, self.coupling)
         self._rejected.clear()
@@ -134,7 +135,7 @@ class FlipEvaluator:
 
     def _count(self, simulated: int) -> None:
         self.steps_simulated += simulated
-        self.steps_full += self.batch.n * self.batch.steps
+        self.steps_full += self._batch_steps
 
     def propose_flip(self, node: int, row: int, threshold: float) -> tuple[int, float]:
         """Apply the flip of ``(node, row)`` and evaluate it against ``threshold``.
@@ -156,14 +157,14 @@ class FlipEvaluator:
         if not self._reach[node]:  # no trial's outputs can change (the stored trajectories keep only the relevant nodes exact)
             if self._ref is not None:
                 self._masks[node, row] ^= _FULL
-            self.steps_full += self.batch.n * self.batch.steps
+            self.steps_full += self._batch_steps
             p.kind = "unreachable"
             p.error, p.trials = self.error, self.trial_errors
             return UNREACHABLE, self.error
         if threshold <= self._rejected.get((node, row), -np.inf):  # rejected before, at this threshold or a higher one
             if self._ref is not None:
                 self._masks[node, row] ^= _FULL  # (as for every flip: reject() undoes it)
-            self.steps_full += self.batch.n * self.batch.steps
+            self.steps_full += self._batch_steps
             return REJECTED_EARLY, float("nan")
         if self._ref is not None:
             self._masks[node, row] ^= _FULL
@@ -179,11 +180,11 @@ class FlipEvaluator:
                 p.error, p.trials = self.error, self.trial_errors
                 return UNREAD, self.error
             p.trials = errors_from_sums(res.sums, self.batch.coef)
-            p.error = float(np.mean(p.trials))
+            p.error = float(p.trials.mean())
             return EVALUATED, p.error
         affected = np.flatnonzero(self.reads[:, node, row])
         if affected.size == 0:
-            self.steps_full += self.batch.n * self.batch.steps
+            self.steps_full += self._batch_steps
             p.error, p.trials, p.sums, p.reads = self.error, self.trial_errors, self.sums, self.reads
             return UNREAD, self.error
         status, err = self._partial(p, threshold, None if affected.size == self.batch.n else affected)

@@ -579,7 +579,8 @@ def resimulate(
     the time of a re-simulation): for candidates that will most likely be rejected; :func:`commit` then
     needs the candidate re-simulated with ``store=True`` (the same result, deterministically).
     """
-    scratch[3][:] = 0
+    if store:  # (the active steps commit reads; without store nothing reads them)
+        scratch[3][:] = 0
     is_input, wiring, trials, physics = ref.records  # those of (coupling, batch, world): record_reference built them
     key = (id(kn.regs), id(kn.k), id(kn.free), id(kn.tables), id(masks), id(scratch[0]))
     if ref.entry is None or ref.entry[0] != key:  # the same records and types on every call with this reference: build
