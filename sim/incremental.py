@@ -163,12 +163,21 @@ def entry_read(ref: Reference, kn: KernelNetwork, node: int, row: int) -> bool:
 @numba.njit(cache=True, nogil=True)
 def _zero_cum(score, phase, coef, out):  # pragma: no cover - compiled
     n = out.shape[0]
+    _zero_cum_from(score, phase, coef, out, _FULL if n == 64 else (np.uint64(1) << np.uint64(n)) - np.uint64(1), 1)
+
+
+@numba.njit(cache=True, nogil=True)
+def _zero_cum_from(score, phase, coef, out, lanes, first):  # pragma: no cover - compiled
+    """``out[j, t]`` for the ``lanes`` and the steps ``t >= first`` (``first >= 1``), on from ``out[j, first - 1]``: the same
+    sums, in the same order, as computed from step 1 (a commit changes only the steps of its active lanes)."""
     T1 = score.shape[0]
     one = np.uint64(1)
-    for j in range(n):
-        acc = 0.0
+    for j in range(out.shape[0]):
+        if not (lanes >> np.uint64(j)) & one:
+            continue
+        acc = 0.0 if first == 1 else out[j, first - 1]
         out[j, 0] = 0.0
-        for t in range(1, T1):
+        for t in range(first, T1):
             if not (score[t] >> np.uint64(j)) & one:
                 acc += coef[j, phase[t, j]]
             out[j, t] = acc
@@ -531,12 +540,16 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
 
 @numba.njit(cache=True, nogil=True)
 def _commit(first, last, S, R):  # pragma: no cover - compiled
+    """Copy the active lanes' steps ``first .. last`` of the scratch into the reference; returns the lanes changed."""
     T = R.words.shape[0] - 1
     N = R.words.shape[1]
+    L = R.pose.shape[2]
+    changed = np.uint64(0)
     for t in range(first, last + 1):
         a = S.active[t]
         if a == 0:
             continue
+        changed |= a
         for i in range(N):
             R.words[t, i] = (R.words[t, i] & ~a) | (S.words[t, i] & a)
         R.score[t] = (R.score[t] & ~a) | (S.score[t] & a)
@@ -544,15 +557,27 @@ def _commit(first, last, S, R):  # pragma: no cover - compiled
             for i in range(N):
                 for r in range(S.readw.shape[2]):
                     R.readw[t, i, r] = (R.readw[t, i, r] & ~a) | (S.readw[t, i, r] & a)
-        b = a
-        while b:
-            j, bit = _lowest_lane(b)
-            b ^= bit
+        if pr.popcount(a) <= SPARSE:
+            b = a
+            while b:
+                j, bit = _lowest_lane(b)
+                b ^= bit
+                for c in range(5):
+                    R.pose[t, c, j] = S.pose[t, c, j]
+        else:  # (every lane, the active ones selected: SIMD loops; the scratch holds every lane of a dense step)
             for c in range(5):
-                R.pose[t, c, j] = S.pose[t, c, j]
-                if t == T:
+                for j in range(L):
+                    if (a >> np.uint64(j)) & np.uint64(1):
+                        R.pose[t, c, j] = S.pose[t, c, j]
+        if t == T:
+            b = a
+            while b:
+                j, bit = _lowest_lane(b)
+                b ^= bit
+                for c in range(5):
                     R.pose[T + 1, c, j] = S.pose[T + 1, c, j]
         S.active[t] = 0
+    return changed
 
 
 def _ref_arrays(ref: Reference) -> _RefArrays:
@@ -600,8 +625,8 @@ def commit(res: Resimulation, ref: Reference, scratch: tuple, batch: TrialBatch)
     if res.affected and not res.stored:
         raise ParameterError("commit needs the candidate's changed steps: resimulate it with store=True first.")
     if res.affected:
-        _commit(res.first, res.last, _Scratch(*scratch), _ref_arrays(ref))
-        _zero_cum(ref.score, ref.phase, batch.coef, ref.zcum)
+        changed = _commit(res.first, res.last, _Scratch(*scratch), _ref_arrays(ref))
+        _zero_cum_from(ref.score, ref.phase, batch.coef, ref.zcum, changed, res.first)
     ref.sums[...] = res.sums
 
 
