@@ -194,7 +194,7 @@ class FlipEvaluator:
 
     @property
     def speculation_width(self) -> int:
-        """How many flips :meth:`propose_flips` evaluates in one pass (0: it cannot: no incremental reference, or update draws)."""
+        """How many flips :meth:`resimulate_flips` evaluates in one pass (0: it cannot: no incremental reference, or update draws)."""
         return inc.max_candidates(self.batch.n) if self._ref is not None and self.batch.draws is None else 0
 
     def flip_kind(self, node: int, row: int, threshold: float, *, reads: bool = True) -> str:
@@ -234,7 +234,7 @@ class FlipEvaluator:
             p.error, p.trials = self.error, self.trial_errors
             return UNREAD, self.error
         p.trials = errors_from_sums(res.sums, self.batch.coef)
-        p.error = float(np.mean(p.trials))
+        p.error = float(p.trials.mean())
         return EVALUATED, p.error
 
     def propose_rewire(self, node: int, slot: int, regulator: int, threshold: float) -> tuple[int, float]:
