@@ -212,8 +212,8 @@ def run_descent(
     speculate : bool, default=False
         Evaluate several flips in one pass where the search allows it (descent and annealing with flips, on
         at most 32 trials; :func:`sim.incremental.resimulate_many`): the history is identical to the
-        one-by-one search (tests check it); only the time differs -- and on the paper's task it is about as
-        fast (a pass of two costs about what the two cost one by one, see docs/performance.md), hence off by default.
+        one-by-one search (tests check it); only the time differs -- and on the paper's task it is no faster
+        (a pass of two costs about what the two cost one by one, see docs/performance.md), hence off by default.
 
     Returns
     -------
