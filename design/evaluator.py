@@ -171,17 +171,7 @@ class FlipEvaluator:
             # (most candidates are rejected: their changed steps are not kept; accept() re-simulates an accepted one)
             res = inc.resimulate(self.kn, self.batch, self.coupling, self.world, self._ref, node, row, self._masks, self._scratch, threshold,
                                  store=False)
-            self._count(res.steps_simulated)
-            p.resim = res
-            if res.rejected:
-                self._rejected[(node, row)] = threshold
-                return REJECTED_EARLY, float("nan")
-            if res.affected == 0:
-                p.error, p.trials = self.error, self.trial_errors
-                return UNREAD, self.error
-            p.trials = errors_from_sums(res.sums, self.batch.coef)
-            p.error = float(p.trials.mean())
-            return EVALUATED, p.error
+            return self._outcome(p, res, threshold)
         affected = np.flatnonzero(self.reads[:, node, row])
         if affected.size == 0:
             self.steps_full += self._batch_steps
@@ -224,11 +214,15 @@ class FlipEvaluator:
         status, error and counts); call :meth:`accept` or :meth:`reject` next."""
         self.kn.tables[node, row] ^= 1
         self._masks[node, row] ^= _FULL
-        p = _Pending("flip", int(node), int(row), resim=res)
-        self._pending = p
+        self._pending = _Pending("flip", int(node), int(row))
+        return self._outcome(self._pending, res, threshold)
+
+    def _outcome(self, p: _Pending, res: inc.Resimulation, threshold: float) -> tuple[int, float]:
+        """The status and error of the flip ``p`` from its re-simulation ``res`` (counted; a rejection remembered)."""
         self._count(res.steps_simulated)
+        p.resim = res
         if res.rejected:
-            self._rejected[(int(node), int(row))] = threshold
+            self._rejected[(p.node, p.row)] = threshold
             return REJECTED_EARLY, float("nan")
         if res.affected == 0:
             p.error, p.trials = self.error, self.trial_errors
