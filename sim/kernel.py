@@ -201,8 +201,8 @@ def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
 
 
 # What a call that records nothing passes (shared: the kernel never writes an empty array); building these
-# and the world's and coupling's records on every call was about 60 us of an `evaluate` of ~100 us of
-# simulation (docs/performance.md, seventh session).
+# and the world's and coupling's records on every call was about 30 of the 72 us that `evaluate` spent in
+# Python beside the simulation (docs/performance.md, seventh session).
 _E3 = np.zeros((0, 0, 0), dtype=np.uint8)
 _E2 = np.zeros((0, 0), dtype=np.uint8)
 _NO_RECORD = Record(False, _E3, np.zeros((0, 0, 0)), _E2, _E2, _E2, _E2, _E2, np.zeros((0, 5)), np.zeros((0, 0, 0), dtype=np.uint64))
