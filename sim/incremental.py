@@ -345,6 +345,8 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
     buf = np.zeros(masks.shape[1], dtype=np.uint64)
     k3 = pr.all_k3(kdeg, free)
     pk = pr.pack3(regs, masks, free) if k3 else np.zeros((0, 11), dtype=np.int64)
+    pv = pr.pack3v(regs, masks, free, N) if k3 else np.zeros((0, 8), dtype=np.uint64)  # (empty: update3)
+    vec = pv.shape[0] > 0
     nf = np.zeros(free.size, dtype=np.uint64)
     xs = np.zeros(64)
     ys = np.zeros(64)
@@ -478,7 +480,9 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                 S.pose[t, 3, j] = cs[j]
                 S.pose[t, 4, j] = sn[j]
         if D is None:  # synchronous update (all lanes; only the active ones matter), then the step's flips (noisy:P)
-            if k3:  # (written out here, not in a helper: see sim.primitives.update3)
+            if vec:  # (the choices written out here, not in a helper: see sim.primitives.update3)
+                pr.update3v(words, pv)
+            elif k3:
                 pr.update3(words, pk, free, nf)
             else:
                 pr.update(words, new, regs, kdeg, masks, free, buf)
@@ -739,6 +743,8 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
     buf = np.zeros(masks.shape[1], dtype=np.uint64)
     k3 = pr.all_k3(kdeg, free)
     pk = pr.pack3(regs, masks, free) if k3 else np.zeros((0, 11), dtype=np.int64)
+    pv = pr.pack3v(regs, masks, free, N) if k3 else np.zeros((0, 8), dtype=np.uint64)  # (empty: update3)
+    vec = pv.shape[0] > 0
     nf = np.zeros(free.size, dtype=np.uint64)
     xs = np.zeros(64)
     ys = np.zeros(64)
@@ -870,7 +876,9 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
             S.pose[t, 2, j] = ths[j]
             S.pose[t, 3, j] = cs[j]
             S.pose[t, 4, j] = sn[j]
-        if k3:  # (written out here, not in a helper: see sim.primitives.update3)
+        if vec:  # (the choices written out here, not in a helper: see sim.primitives.update3)
+            pr.update3v(words, pv)
+        elif k3:
             pr.update3(words, pk, free, nf)
         else:
             pr.update(words, new, regs, kdeg, masks, free, buf)

@@ -55,6 +55,8 @@ def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
     masks = pr.table_masks(tabs)
     k3 = pr.all_k3(kdeg, free)
     pk = pr.pack3(regs, masks, free) if k3 else np.zeros((0, 11), dtype=np.int64)
+    pv = pr.pack3v(regs, masks, free, N) if k3 else np.zeros((0, 8), dtype=np.uint64)  # (empty: update3)
+    vec = pv.shape[0] > 0
     nf = np.zeros(free.size, dtype=np.uint64)
     buf = np.zeros(1 << K, dtype=np.uint64)
     mt = np.zeros(1 << K, dtype=np.uint64)
@@ -149,7 +151,9 @@ def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
             if D is None:  # (numba prunes the branch not taken: one specialisation for None, one for a Draws record)
                 if opt.track:  # (the entries read by the state before the update)
                     pr.track_reads(words, regs, kdeg, free, valid, mt, acc)
-                if k3:  # (written out here, not in a helper: see sim.primitives.update3)
+                if vec:  # (the choices written out here, not in a helper: see sim.primitives.update3)
+                    pr.update3v(words, pv)
+                elif k3:
                     pr.update3(words, pk, free, nf)
                 else:
                     pr.update(words, new, regs, kdeg, masks, free, buf)

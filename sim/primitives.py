@@ -9,7 +9,8 @@ the obstacle task's kernel (:mod:`sim.tasks.obstacles_kernel`):
   sector, with the sensor noise), :func:`advance_phase` (the clap phase and the sound bit),
   :func:`score` (the paper's score rule);
 * the bit-sliced synchronous :func:`update` (one node: :func:`tree3`, :func:`node_value`), its form for
-  networks of in-degree 3 (:func:`pack3`, :func:`update3`) and the read
+  networks of in-degree 3 (:func:`pack3`, :func:`update3`), the same in AVX-512 vectors for up to 16 free
+  nodes among 24 (:func:`pack3v`, :func:`update3v`: :mod:`sim.simd_update`) and the read
   tracking :func:`track_reads` / :func:`track_node` / :func:`flush_reads`;
 * *lane* loops over the structure-of-arrays state of up to 64 trials (``xs, ys, ths, cs, sn``: one
   float array per pose component, lane ``j`` = bit ``j`` of the state words): :func:`lane_sectors`,
@@ -34,10 +35,12 @@ from sim import numba_target as _numba_target
 from sim import world as _world
 
 _numba_target.configure()  # before anything is compiled: 512-bit vectors where the CPU has AVX-512
+from sim.simd_update import pack as pack3v, update as update3v  # noqa: E402 (the in-degree-3 update in AVX-512 vectors)
 
 __all__ = [
     "FULL", "Physics", "Wiring", "Trials", "Net", "physics", "wiring", "trial_arrays", "net_arrays", "pivot_table",
     "drive", "sense_light", "advance_phase", "score", "tree3", "node_value", "all_k3", "update", "pack3", "update3",
+    "pack3v", "update3v",
     "track_node", "track_reads", "flush_reads",
     "lanes", "lane_sectors", "code_values", "light_words", "lane_bits", "lane_word", "popcount", "lane_wheels", "lane_moves",
     "wheel_speeds", "table_masks", "record_final",
