@@ -33,8 +33,7 @@ import numpy as np
 
 from sim.coupling import Coupling
 from sim import incremental as inc
-from sim.kernel import _FULL, KernelNetwork, evaluate
-from sim.scoring import errors_from_sums
+from sim.kernel import _FULL, KernelNetwork, errors_of, evaluate
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
 
@@ -117,7 +116,7 @@ class FlipEvaluator:
         # the incremental re-simulation, where it pays (every scheme is exact: inc.supports; inc.worthwhile)
         if self.shortcuts and self._incremental and inc.worthwhile(batch):
             self._reference()
-            self.trial_errors = errors_from_sums(self._ref.sums, batch.coef)
+            self.trial_errors = errors_of(self._ref.sums, batch.coef)
             self.error = float(np.mean(self.trial_errors))
             self._count(batch.n * batch.steps)
             return self.error
@@ -227,7 +226,7 @@ class FlipEvaluator:
         if res.affected == 0:
             p.error, p.trials = self.error, self.trial_errors
             return UNREAD, self.error
-        p.trials = errors_from_sums(res.sums, self.batch.coef)
+        p.trials = errors_of(res.sums, self.batch.coef)
         p.error = float(p.trials.mean())
         return EVALUATED, p.error
 
@@ -257,7 +256,7 @@ class FlipEvaluator:
             sums, reads = self.sums.copy(), self.reads.copy()
             sums[affected] = ev.sums[affected]
             reads[affected] = ev.reads[affected]
-        p.trials = errors_from_sums(sums, self.batch.coef)
+        p.trials = errors_of(sums, self.batch.coef)
         p.sums, p.reads = sums, reads
         p.error = float(np.mean(p.trials))
         return EVALUATED, p.error

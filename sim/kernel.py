@@ -34,7 +34,7 @@ from sim.trace import Trace
 from sim.trials import TrialBatch, TrialSpec, batch_of
 from sim.world import WorldConfig
 
-__all__ = ["simulate", "evaluate", "Evaluation", "KernelNetwork", "kernel_network", "warm_up"]
+__all__ = ["simulate", "evaluate", "errors_of", "Evaluation", "KernelNetwork", "kernel_network", "warm_up"]
 
 from sim import primitives as pr
 from sim.kernel_types import BOUND_MARGIN, Evaluation, KernelNetwork, Options, Record, entry_point, interruptible, kernel_network  # noqa: F401 (re-exported)
@@ -232,6 +232,41 @@ def _records(world, coupling):
         return pr.physics(world), pr.wiring(coupling)
 
 
+# The compiled entry of the evaluations that record nothing, per (network, batch, world, coupling, options):
+# an evaluation loop (the bench, a study's trial sets, a design phase's start) calls with the same objects
+# every time, and numba's type dispatch of the records was about 25 of the 42 us `evaluate` spent in Python.
+# The objects themselves are kept and compared, so a new object with a reused id is never taken for an old one.
+_ENTRIES: dict[tuple, tuple] = {}
+_MAX_ENTRIES = 8
+
+
+def _fast_call(kn, batch, coupling, world, track, bound, trials, known_lb):
+    key = (id(kn), id(batch), id(world), id(coupling), track, bound is None)
+    hit = _ENTRIES.get(key)
+    if hit is None or hit[0] is not kn or hit[1] is not batch or hit[2] is not world or hit[3] is not coupling:
+        P, W = _records(world, coupling)
+        hit = (kn, batch, world, coupling, pr.net_arrays(kn), W, pr.trial_arrays(batch), P, None)
+        if len(_ENTRIES) >= _MAX_ENTRIES:
+            _ENTRIES.clear()
+        _ENTRIES[key] = hit
+    n = batch.n
+    reads = np.zeros((n, *kn.tables.shape), dtype=np.bool_) if track else _NO_READS
+    if trials is None:
+        sel = _ALL_TRIALS.get(n)
+        if sel is None:
+            sel = _ALL_TRIALS.setdefault(n, np.arange(n, dtype=np.int64))
+    else:
+        sel = np.ascontiguousarray(trials, dtype=np.int64)
+    args = (*hit[4:8], None, _NO_RECORD,
+            Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), batch.steps)
+    entry = hit[8]
+    if entry is None:
+        entry = entry_point(_run, args)
+        _ENTRIES[key] = (*hit[:8], entry)
+    sums, simulated, rejected = interruptible(entry, *args)
+    return sums, simulated, rejected, reads, None
+
+
 def _call(
     kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig, *,
     record: bool, track: bool, bound: float | None, trials: np.ndarray | None = None, known_lb: float = 0.0,
@@ -240,6 +275,8 @@ def _call(
     # step_reads (T + 1, N, 2**Kmax) uint64, with track and an update scheme: filled with each step's reads; ``reads`` then stays empty
     n, T, N = batch.n, batch.steps, kn.n
     d = batch.draws
+    if d is None and not record and step_reads is None:
+        return _fast_call(kn, batch, coupling, world, track, bound, trials, known_lb)
     if d is not None and (d.order.size and d.order.shape[2] != N or d.flips.size and d.scheme.per_node and d.flips.shape[2] != N):
         raise ParameterError(f"The batch's update draws are for {d.order.shape[2] or d.flips.shape[2]} nodes; the network has {N}.")
     if record or step_reads is not None:
@@ -256,13 +293,20 @@ def _call(
         if sel is None:
             sel = _ALL_TRIALS.setdefault(n, np.arange(n, dtype=np.int64))
     else:
-        sel = np.asarray(trials, dtype=np.int64)
+        sel = np.ascontiguousarray(trials, dtype=np.int64)
     P, W = _records(world, coupling)
     sums, simulated, rejected = interruptible(
         _run, pr.net_arrays(kn), W, pr.trial_arrays(batch), P, None if d is None else draws_record(d), rec,
         Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), T,
     )
     return sums, simulated, rejected, reads, out
+
+
+def errors_of(sums: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """:func:`sim.scoring.errors_from_sums`, bit for bit; compiled (:func:`sim.primitives.errors_of_sums`) for fewer than 8 phases."""
+    if 0 < coef.shape[1] < 8 and sums.shape == coef.shape and sums.dtype == np.int64 and coef.dtype == np.float64:
+        return pr.errors_of_sums(sums, coef)
+    return errors_from_sums(sums, coef)
 
 
 def simulate(
@@ -285,7 +329,7 @@ def simulate(
     batch = specs if isinstance(specs, TrialBatch) else batch_of(specs, task.steps, world, task.alpha, net.n, update=update)
     kn = kernel_network(net, coupling)
     sums, _, _, _, rec = _call(kn, batch, coupling, world, record=True, track=False, bound=None)
-    errors = errors_from_sums(sums, batch.coef)
+    errors = errors_of(sums, batch.coef)
     r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final = rec
     return Trace(r_states, np.ascontiguousarray(r_pose[..., :3]), r_sector, r_sound, r_left, r_right, r_score, np.ascontiguousarray(r_final[:, :3]), errors)
 
@@ -325,7 +369,7 @@ def evaluate(
     sums, simulated, rejected, reads, _ = _call(
         kn, batch, coupling, world, record=False, track=track_reads, bound=bound, trials=trials, known_lb=known_lb
     )
-    errors = None if (rejected or trials is not None) else errors_from_sums(sums, batch.coef)
+    errors = None if (rejected or trials is not None) else errors_of(sums, batch.coef)
     return Evaluation(errors, sums, reads if track_reads else None, bool(rejected), int(simulated))
 
 

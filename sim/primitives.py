@@ -43,7 +43,7 @@ __all__ = [
     "pack3v", "update3v",
     "track_node", "track_reads", "flush_reads",
     "lanes", "lane_sectors", "code_values", "light_words", "lane_bits", "lane_word", "popcount", "lane_wheels", "lane_moves",
-    "wheel_speeds", "table_masks", "record_final",
+    "wheel_speeds", "table_masks", "record_final", "errors_of_sums",
 ]
 
 FULL = np.uint64(0xFFFFFFFFFFFFFFFF)
@@ -152,6 +152,21 @@ def wheel_speeds(lft, rgt, P, wfac, g, t):  # pragma: no cover - compiled
     if rgt:
         vr = P.speed * wfac[g, t - 1, 1] if P.noisy else P.speed
     return vl, vr
+
+
+@numba.njit(cache=True, nogil=True)
+def errors_of_sums(sums, coef):  # pragma: no cover - compiled
+    """:func:`sim.scoring.errors_from_sums` compiled (``1 - sum_p c_p S_p`` per trial, the phases summed left to
+    right as numpy sums fewer than 8 of them): 0.5 rather than 10 us for a batch of 30 trials.  Callers pass
+    fewer than 8 phases (:func:`sim.kernel.errors_of`); numpy sums more in pairs."""
+    n, C = sums.shape
+    out = np.empty(n)
+    for j in range(n):
+        acc = coef[j, 0] * sums[j, 0]
+        for p in range(1, C):
+            acc += coef[j, p] * sums[j, p]
+        out[j] = 1.0 - acc
+    return out
 
 
 # --------------------------------------------------------------------------- bit-sliced network

@@ -299,6 +299,26 @@ def test_evaluate_sees_tables_modified_in_place():
     assert np.array_equal(evaluate(kn, batch, coupling, world).errors, simulate(net, specs, coupling=coupling, world=world, task=task).errors)
 
 
+def test_evaluate_keeps_its_calls_apart():
+    """The cached compiled entry (per network, batch, world and coupling objects) never mixes calls up:
+    batches, networks and worlds alternated, a strided trial selection, new objects in place of old ones."""
+    task = TaskConfig(steps=40, clap_range=(10, 30))
+    coupling = Coupling()
+    worlds = (WorldConfig(), WorldConfig(sensor_noise=0.1))
+    nets = [random_network(20, 3, rng=s) for s in (1, 2)]
+    specs = [make_trials(n, task, 20, n) for n in (30, 12)]
+    fresh = {(a, b, c): simulate(nets[a], specs[b], coupling=coupling, world=worlds[c], task=task).errors
+             for a in range(2) for b in range(2) for c in range(2)}
+    for round_ in range(3):
+        for (a, b, c), want in fresh.items():
+            kn = kernel_network(nets[a], coupling)  # a new object every time: ids may be reused
+            batch = batch_of(specs[b], 40, worlds[c], 0.5, 20)
+            assert np.array_equal(evaluate(kn, batch, coupling, worlds[c]).errors, want), (round_, a, b, c)
+            idx = np.arange(specs[b].__len__())[::3]  # a strided view
+            sub = evaluate(kn, batch, coupling, worlds[c], trials=idx)
+            assert np.array_equal(1.0 - (sub.sums[idx] * batch.coef[idx]).sum(axis=1), want[idx])
+
+
 @pytest.mark.parametrize("seed", range(0, 60, 5))
 def test_bound_rejects_only_when_the_mean_error_exceeds_it(seed):
     net, specs, coupling, world, task, batch, kn = prepared(seed)

@@ -120,3 +120,23 @@ def test_bad_scoring_input(args, pattern):
     assert isinstance(info.value, ValueError) and isinstance(info.value, BNRoboticsError)
     with pytest.raises(ParameterError, match=pattern):
         trial_error([0] * args[1], args[0], args[2])
+
+
+@pytest.mark.parametrize("n_phases", [1, 2, 3, 7, 8, 12])
+def test_compiled_errors_equal_errors_from_sums(n_phases):
+    """sim.kernel.errors_of (compiled below 8 phases, numpy's from 8) gives errors_from_sums bit for bit,
+    on coefficients of real clap layouts and on ones whose sums depend on the order of the additions."""
+    from sim.kernel import errors_of
+    from sim.primitives import errors_of_sums
+
+    rng = np.random.default_rng(n_phases)
+    steps = 1000
+    coef = np.array([np.pad(phase_coefficients(sorted(rng.choice(np.arange(1, steps), n_phases - 1, replace=False)), steps),
+                            (0, 0)) for _ in range(40)])
+    sums = rng.integers(0, 300, coef.shape).astype(np.int64)
+    awkward = rng.uniform(1e-17, 1.0, coef.shape) * 10.0 ** rng.integers(-8, 8, coef.shape)  # rounding shows the order
+    for c in (coef, awkward):
+        want = errors_from_sums(sums, c)
+        assert errors_of(sums, c).tobytes() == want.tobytes()
+        if n_phases < 8:
+            assert errors_of_sums(sums, c).tobytes() == want.tobytes()
