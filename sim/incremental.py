@@ -43,6 +43,12 @@ MAX_TRIALS = 64
 """At most one 64-bit word of trials."""
 SPARSE = 6
 """With at most this many active lanes a step runs lane by lane; with more, every lane in SIMD loops (both exact)."""
+MERGE_EVERY = 8
+"""The steps between two merge checks (``t % MERGE_EVERY == 0``).  A lane back on the stored trajectory (same
+relevant state, same pose) stays on it until it next reads the flipped entry, so finding it a few steps late
+only simulates those steps again, to the same values: exact whenever it is checked.  Checking at every step
+cost more than the steps it saved (a paper-schedule run of 1000 + 4000 iterations about 9 % faster with 8;
+docs/performance.md, eighth session)."""
 
 
 @dataclass
@@ -388,39 +394,40 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                 pt ^= bit
                 ths[j] = pr.turn(ths[j], tr.perturb_angle[j])
                 cs[j], sn[j] = pr.heading(ths[j])
-            diff = np.uint64(0)  # (the relevant nodes alone decide: relevant_nodes)
-            for fi in range(R.relevant.size):
-                i = R.relevant[fi]
-                diff |= words[i] ^ R.words[t - 1, i]
-            same = np.uint64(0)
-            cand = active & ~diff  # lanes whose state is back on the stored one: only their poses can match
-            if cand == 0:
-                pass
-            elif pr.popcount(active) <= SPARSE:
-                a = cand
-                while a:
-                    j, bit = _lowest_lane(a)
-                    a ^= bit
-                    if (xs[j] == R.pose[t, 0, j] and ys[j] == R.pose[t, 1, j] and ths[j] == R.pose[t, 2, j]
-                            and cs[j] == R.pose[t, 3, j] and sn[j] == R.pose[t, 4, j]):
-                        same |= bit
-            else:
-                for j in range(L):
-                    eq = ((xs[j] == R.pose[t, 0, j]) & (ys[j] == R.pose[t, 1, j]) & (ths[j] == R.pose[t, 2, j])
-                          & (cs[j] == R.pose[t, 3, j]) & (sn[j] == R.pose[t, 4, j]))
-                    same |= np.uint64(eq) << np.uint64(j)
-            merged = active & ~diff & same
-            while merged:
-                j, bit = _lowest_lane(merged)
-                merged ^= bit
-                active &= ~bit
-                # merged: identical to the stored trajectory until its next read of the entry
-                nxt = T + 1
-                for tt in range(t, T + 1):
-                    if (reads[tt] >> np.uint64(j)) & one:
-                        nxt = tt
-                        break
-                lb += R.zcum[j, nxt - 1] - R.zcum[j, t - 1]
+            if t % MERGE_EVERY == 0:  # (the merge check, every few steps: see MERGE_EVERY)
+                diff = np.uint64(0)  # (the relevant nodes alone decide: relevant_nodes)
+                for fi in range(R.relevant.size):
+                    i = R.relevant[fi]
+                    diff |= words[i] ^ R.words[t - 1, i]
+                same = np.uint64(0)
+                cand = active & ~diff  # lanes whose state is back on the stored one: only their poses can match
+                if cand == 0:
+                    pass
+                elif pr.popcount(active) <= SPARSE:
+                    a = cand
+                    while a:
+                        j, bit = _lowest_lane(a)
+                        a ^= bit
+                        if (xs[j] == R.pose[t, 0, j] and ys[j] == R.pose[t, 1, j] and ths[j] == R.pose[t, 2, j]
+                                and cs[j] == R.pose[t, 3, j] and sn[j] == R.pose[t, 4, j]):
+                            same |= bit
+                else:
+                    for j in range(L):
+                        eq = ((xs[j] == R.pose[t, 0, j]) & (ys[j] == R.pose[t, 1, j]) & (ths[j] == R.pose[t, 2, j])
+                              & (cs[j] == R.pose[t, 3, j]) & (sn[j] == R.pose[t, 4, j]))
+                        same |= np.uint64(eq) << np.uint64(j)
+                merged = active & ~diff & same
+                while merged:
+                    j, bit = _lowest_lane(merged)
+                    merged ^= bit
+                    active &= ~bit
+                    # merged: identical to the stored trajectory until its next read of the entry
+                    nxt = T + 1
+                    for tt in range(t, T + 1):
+                        if (reads[tt] >> np.uint64(j)) & one:
+                            nxt = tt
+                            break
+                    lb += R.zcum[j, nxt - 1] - R.zcum[j, t - 1]
             join = reads[t] & ~active
         if join != 0:
             for i in range(N):
@@ -779,41 +786,42 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
                 pt ^= bit
                 ths[j] = pr.turn(ths[j], tr.perturb_angle[trial[j]])
                 cs[j], sn[j] = pr.heading(ths[j])
-            diff = np.uint64(0)  # (the relevant nodes alone decide: relevant_nodes)
-            for fi in range(R.relevant.size):
-                i = R.relevant[fi]
-                diff |= words[i] ^ _spread(R.words[t - 1, i], s, G)
-            same = np.uint64(0)
-            a = active & ~diff
-            if pr.popcount(a) <= SPARSE:
-                while a:
-                    j, bit = _lowest_lane(a)
-                    a ^= bit
+            if t % MERGE_EVERY == 0:  # (the merge check, every few steps: see MERGE_EVERY)
+                diff = np.uint64(0)  # (the relevant nodes alone decide: relevant_nodes)
+                for fi in range(R.relevant.size):
+                    i = R.relevant[fi]
+                    diff |= words[i] ^ _spread(R.words[t - 1, i], s, G)
+                same = np.uint64(0)
+                a = active & ~diff
+                if pr.popcount(a) <= SPARSE:
+                    while a:
+                        j, bit = _lowest_lane(a)
+                        a ^= bit
+                        tj = trial[j]
+                        if (xs[j] == R.pose[t, 0, tj] and ys[j] == R.pose[t, 1, tj] and ths[j] == R.pose[t, 2, tj]
+                                and cs[j] == R.pose[t, 3, tj] and sn[j] == R.pose[t, 4, tj]):
+                            same |= bit
+                else:  # (as in _resim: every lane of the candidates concerned, in SIMD loops)
+                    for c in range(G):
+                        if a & gmask[c]:
+                            o = c * s
+                            for jj in range(min(pr.lanes(n), 64 - o)):
+                                eq = ((xs[o + jj] == R.pose[t, 0, jj]) & (ys[o + jj] == R.pose[t, 1, jj]) & (ths[o + jj] == R.pose[t, 2, jj])
+                                      & (cs[o + jj] == R.pose[t, 3, jj]) & (sn[o + jj] == R.pose[t, 4, jj]))
+                                same |= np.uint64(eq) << np.uint64(o + jj)
+                    same &= a
+                merged = active & same
+                while merged:
+                    j, bit = _lowest_lane(merged)
+                    merged ^= bit
+                    active &= ~bit
+                    nxt = T + 1
+                    for tt in range(t, T + 1):
+                        if (reads[tt] >> np.uint64(j)) & one:
+                            nxt = tt
+                            break
                     tj = trial[j]
-                    if (xs[j] == R.pose[t, 0, tj] and ys[j] == R.pose[t, 1, tj] and ths[j] == R.pose[t, 2, tj]
-                            and cs[j] == R.pose[t, 3, tj] and sn[j] == R.pose[t, 4, tj]):
-                        same |= bit
-            else:  # (as in _resim: every lane of the candidates concerned, in SIMD loops)
-                for c in range(G):
-                    if a & gmask[c]:
-                        o = c * s
-                        for jj in range(min(pr.lanes(n), 64 - o)):
-                            eq = ((xs[o + jj] == R.pose[t, 0, jj]) & (ys[o + jj] == R.pose[t, 1, jj]) & (ths[o + jj] == R.pose[t, 2, jj])
-                                  & (cs[o + jj] == R.pose[t, 3, jj]) & (sn[o + jj] == R.pose[t, 4, jj]))
-                            same |= np.uint64(eq) << np.uint64(o + jj)
-                same &= a
-            merged = active & same
-            while merged:
-                j, bit = _lowest_lane(merged)
-                merged ^= bit
-                active &= ~bit
-                nxt = T + 1
-                for tt in range(t, T + 1):
-                    if (reads[tt] >> np.uint64(j)) & one:
-                        nxt = tt
-                        break
-                tj = trial[j]
-                lb[group[j]] += R.zcum[tj, nxt - 1] - R.zcum[tj, t - 1]
+                    lb[group[j]] += R.zcum[tj, nxt - 1] - R.zcum[tj, t - 1]
             join = reads_t & ~active
         if join != 0:
             for i in range(N):
