@@ -44,7 +44,9 @@ from sim.update_kernel import draws_record, scheme_update
 
 
 @numba.njit(cache=True, nogil=True)
-def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
+def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
+    # noisy: None for a noiseless world (numba then compiles a specialisation without the noise code: 5 % of a
+    # step, measured), else True; P.noisy says the same (_noise_flag)
     regs, kdeg, tabs, free = net
     sel = opt.sel
     n = sel.size
@@ -130,7 +132,7 @@ def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
                     next_event = min(next_event, e)
             # 1. sensors at the current pose (after this step's perturbation) -> clamp the inputs
             pr.lane_sectors(xs, ys, cs, sn, m, P, secs)
-            if P.noisy:
+            if noisy is not None:
                 for j in range(m):
                     secs[j] = pr.sense(secs[j], tr.sector_offset[sel[c0 + j], t - 1])
             pr.light_words(secs, m, cv, lwords)
@@ -164,9 +166,8 @@ def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
                 into = rec.readw[t] if rec.readw.shape[0] > 0 else acc
                 scheme_update(words, new, net, masks, buf, mt, pm, into, opt.track, D, sel, c0, m, valid, t)
             # 3. outputs of the new state drive the wheels; 4. move and score
-            if P.noisy or rec.on:
+            if noisy is not None:
                 pr.lane_wheels(words[W.left], words[W.right], m, lw, rw)
-            if P.noisy:
                 for j in range(m):
                     g = sel[c0 + j]
                     vl, vr = pr.wheel_speeds(lw[j], rw[j], P, tr.wheel_factor, g, t)
@@ -174,6 +175,8 @@ def _run(net, W, tr, P, D, rec, opt, T):  # pragma: no cover - compiled
                     xs[j], ys[j], ths[j], cs[j], sn[j] = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
                     sc[j] = pr.score(before, pr.dist2(xs[j], ys[j], P.light_x, P.light_y), ph[j])
             else:
+                if rec.on:
+                    pr.lane_wheels(words[W.left], words[W.right], m, lw, rw)
                 pr.lane_moves(xs, ys, ths, cs, sn, words[W.left], words[W.right], m, P, par, sc)
             for j in range(pr.lanes(m)):  # (lanes >= m count too, harmlessly: a SIMD loop)
                 cnt[j] += sc[j]
@@ -224,6 +227,11 @@ def _wiring(coupling: Coupling) -> pr.Wiring:
     return pr.wiring(coupling)
 
 
+def _noise_flag(P: pr.Physics) -> bool | None:
+    """``_run``'s ``noisy`` argument: None for a noiseless world (its own compiled specialisation), else True."""
+    return True if P.noisy else None
+
+
 def _records(world, coupling):
     """The (cached) :class:`sim.primitives.Physics` and :class:`sim.primitives.Wiring` records (built anew for an unhashable configuration)."""
     try:
@@ -258,7 +266,8 @@ def _fast_call(kn, batch, coupling, world, track, bound, trials, known_lb):
     else:
         sel = np.ascontiguousarray(trials, dtype=np.int64)
     args = (*hit[4:8], None, _NO_RECORD,
-            Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), batch.steps)
+            Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), batch.steps,
+            _noise_flag(hit[7]))
     entry = hit[8]
     if entry is None:
         entry = entry_point(_run, args)
@@ -298,6 +307,7 @@ def _call(
     sums, simulated, rejected = interruptible(
         _run, pr.net_arrays(kn), W, pr.trial_arrays(batch), P, None if d is None else draws_record(d), rec,
         Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), T,
+        _noise_flag(P),
     )
     return sums, simulated, rejected, reads, out
 
