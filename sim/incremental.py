@@ -311,6 +311,15 @@ def new_scratch(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
 
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _next_read(reads, j, t, T):  # pragma: no cover - compiled
+    """The first step ``>= t`` at which lane ``j`` reads the flipped entry (``reads``: one word per step), T + 1 if none."""
+    for tt in range(t, T + 1):
+        if (reads[tt] >> np.uint64(j)) & np.uint64(1):
+            return tt
+    return T + 1
+
+
 @numba.njit(cache=True, nogil=True)
 def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bound_total, store):  # pragma: no cover - compiled
     regs, kdeg, masks, free = net
@@ -422,11 +431,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                     merged ^= bit
                     active &= ~bit
                     # merged: identical to the stored trajectory until its next read of the entry
-                    nxt = T + 1
-                    for tt in range(t, T + 1):
-                        if (reads[tt] >> np.uint64(j)) & one:
-                            nxt = tt
-                            break
+                    nxt = _next_read(reads, j, t, T)
                     lb += R.zcum[j, nxt - 1] - R.zcum[j, t - 1]
             join = reads[t] & ~active
         if join != 0:
@@ -815,11 +820,7 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
                     j, bit = _lowest_lane(merged)
                     merged ^= bit
                     active &= ~bit
-                    nxt = T + 1
-                    for tt in range(t, T + 1):
-                        if (reads[tt] >> np.uint64(j)) & one:
-                            nxt = tt
-                            break
+                    nxt = _next_read(reads, j, t, T)
                     tj = trial[j]
                     lb[group[j]] += R.zcum[tj, nxt - 1] - R.zcum[tj, t - 1]
             join = reads_t & ~active

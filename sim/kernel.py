@@ -248,6 +248,14 @@ _ENTRIES: dict[tuple, tuple] = {}
 _MAX_ENTRIES = 8
 
 
+def _selection(n: int, trials) -> np.ndarray:
+    """The kernel's trial selection: every trial (one shared ``arange`` per ``n``), or ``trials`` as contiguous int64."""
+    if trials is None:
+        sel = _ALL_TRIALS.get(n)
+        return sel if sel is not None else _ALL_TRIALS.setdefault(n, np.arange(n, dtype=np.int64))
+    return np.ascontiguousarray(trials, dtype=np.int64)
+
+
 def _fast_call(kn, batch, coupling, world, track, bound, trials, known_lb):
     key = (id(kn), id(batch), id(world), id(coupling), track, bound is None)
     hit = _ENTRIES.get(key)
@@ -259,12 +267,7 @@ def _fast_call(kn, batch, coupling, world, track, bound, trials, known_lb):
         _ENTRIES[key] = hit
     n = batch.n
     reads = np.zeros((n, *kn.tables.shape), dtype=np.bool_) if track else _NO_READS
-    if trials is None:
-        sel = _ALL_TRIALS.get(n)
-        if sel is None:
-            sel = _ALL_TRIALS.setdefault(n, np.arange(n, dtype=np.int64))
-    else:
-        sel = np.ascontiguousarray(trials, dtype=np.int64)
+    sel = _selection(n, trials)
     args = (*hit[4:8], None, _NO_RECORD,
             Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), batch.steps,
             _noise_flag(hit[7]))
@@ -297,12 +300,7 @@ def _call(
     else:
         rec, out = _NO_RECORD, None
     reads = np.zeros((n, *kn.tables.shape), dtype=np.bool_) if track else _NO_READS
-    if trials is None:
-        sel = _ALL_TRIALS.get(n)
-        if sel is None:
-            sel = _ALL_TRIALS.setdefault(n, np.arange(n, dtype=np.int64))
-    else:
-        sel = np.ascontiguousarray(trials, dtype=np.int64)
+    sel = _selection(n, trials)
     P, W = _records(world, coupling)
     sums, simulated, rejected = interruptible(
         _run, pr.net_arrays(kn), W, pr.trial_arrays(batch), P, None if d is None else draws_record(d), rec,
