@@ -20,6 +20,7 @@ Two entry points share one loop:
 from __future__ import annotations
 
 import functools
+import weakref
 from collections.abc import Sequence
 
 import numba
@@ -45,7 +46,7 @@ from sim.update_kernel import draws_record, scheme_update
 
 @numba.njit(cache=True, nogil=True)
 def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
-    # noisy: None for a noiseless world (numba then compiles a specialisation without the noise code: 5 % of a
+    # noisy: None for a noiseless world (numba then compiles a specialisation without the noise code: 2.5 % of a
     # step, measured), else True; P.noisy says the same (_noise_flag)
     regs, kdeg, tabs, free = net
     sel = opt.sel
@@ -243,7 +244,8 @@ def _records(world, coupling):
 # The compiled entry of the evaluations that record nothing, per (network, batch, world, coupling, options):
 # an evaluation loop (the bench, a study's trial sets, a design phase's start) calls with the same objects
 # every time, and numba's type dispatch of the records was about 25 of the 42 us `evaluate` spent in Python.
-# The objects themselves are kept and compared, so a new object with a reused id is never taken for an old one.
+# The network and the batch are held by weak references whose deaths drop their entries (so no batch's arrays
+# outlive it here) and compared by identity, so a new object with a reused id is never taken for an old one.
 _ENTRIES: dict[tuple, tuple] = {}
 _MAX_ENTRIES = 8
 
@@ -256,12 +258,17 @@ def _selection(n: int, trials) -> np.ndarray:
     return np.ascontiguousarray(trials, dtype=np.int64)
 
 
+def _drop_entry(key, _ref=None) -> None:
+    _ENTRIES.pop(key, None)
+
+
 def _fast_call(kn, batch, coupling, world, track, bound, trials, known_lb):
     key = (id(kn), id(batch), id(world), id(coupling), track, bound is None)
     hit = _ENTRIES.get(key)
-    if hit is None or hit[0] is not kn or hit[1] is not batch or hit[2] is not world or hit[3] is not coupling:
+    if hit is None or hit[0]() is not kn or hit[1]() is not batch or hit[2] is not world or hit[3] is not coupling:
         P, W = _records(world, coupling)
-        hit = (kn, batch, world, coupling, pr.net_arrays(kn), W, pr.trial_arrays(batch), P, None)
+        drop = functools.partial(_drop_entry, key)
+        hit = (weakref.ref(kn, drop), weakref.ref(batch, drop), world, coupling, pr.net_arrays(kn), W, pr.trial_arrays(batch), P, None)
         if len(_ENTRIES) >= _MAX_ENTRIES:
             _ENTRIES.clear()
         _ENTRIES[key] = hit

@@ -319,6 +319,26 @@ def test_evaluate_keeps_its_calls_apart():
             assert np.array_equal(1.0 - (sub.sums[idx] * batch.coef[idx]).sum(axis=1), want[idx])
 
 
+def test_evaluate_keeps_no_batch_alive():
+    """The cached entries hold the network and the batch weakly: when a batch goes, its entry (and arrays) go."""
+    import gc
+    import weakref
+
+    from sim import kernel
+
+    task = TaskConfig(steps=20, clap_range=(5, 10))
+    coupling, world = Coupling(), WorldConfig()
+    kn = kernel_network(random_network(20, 3, rng=3), coupling)
+    batch = batch_of(make_trials(10, task, 20, 3), 20, world, 0.5, 20)
+    evaluate(kn, batch, coupling, world)
+    assert any(e[1]() is batch for e in kernel._ENTRIES.values())
+    gone = weakref.ref(batch.x)
+    del batch
+    gc.collect()
+    assert gone() is None  # the batch's arrays were not kept by the cache
+    assert all(e[1]() is not None for e in kernel._ENTRIES.values())
+
+
 @pytest.mark.parametrize("seed", range(0, 60, 5))
 def test_bound_rejects_only_when_the_mean_error_exceeds_it(seed):
     net, specs, coupling, world, task, batch, kn = prepared(seed)
