@@ -18,10 +18,11 @@ became 1.26 x faster (docs/performance.md, eighth session).  The operations are 
 with the reference runner).
 
 :func:`pack` builds the per-call rows of indices and masks (:data:`ROWS` rows of 8 words), or an empty
-array when the vector form does not apply: a free node of in-degree other than 3, more than 16 free
-nodes or 24 nodes, or a compile target without AVX-512 (:func:`available`, decided from the CPU
-features numba compiles for, so the choice and the code always agree).  The kernels call :func:`update`
-only when :func:`pack` gave rows, and :func:`sim.primitives.update3` otherwise.
+array when the vector form does not apply: more than 16 free nodes or 24 nodes, or a compile target
+without AVX-512 (:func:`available`, decided from the CPU features numba compiles for, so the choice and
+the code always agree).  The kernels pack only networks whose free nodes all have in-degree 3
+(:func:`sim.primitives.all_k3`), call :func:`update` only when :func:`pack` gave rows, and
+:func:`sim.primitives.update3` otherwise.
 """
 
 from __future__ import annotations
