@@ -69,6 +69,7 @@ class Reference:
     odd : ndarray of shape (T + 1,), uint64  (the trials in an odd phase at step t)
     sound : ndarray of shape (T + 1,), uint64  (the trials that hear a clap at step t)
     perturbed : ndarray of shape (T + 1,), uint64  (the trials turned at step t)
+    pchange : ndarray of shape (T + 1,), uint64  (the trials whose phase at step t differs from that at step t - 1)
     """
 
     words: np.ndarray
@@ -80,6 +81,7 @@ class Reference:
     odd: np.ndarray
     sound: np.ndarray
     perturbed: np.ndarray
+    pchange: np.ndarray
     records: tuple = ()
     """(is_input, Wiring, Trials, Physics) of the batch, built once for every :func:`resimulate` call."""
     entry: tuple | None = None
@@ -99,8 +101,8 @@ class Reference:
     whether a re-simulated trial is back on the stored one."""
 
 
-_RefArrays = namedtuple("_RefArrays", ["words", "pose", "score", "sums", "zcum", "phase", "odd", "sound", "perturbed", "readw",
-                                       "relevant"])
+_RefArrays = namedtuple("_RefArrays", ["words", "pose", "score", "sums", "zcum", "phase", "odd", "sound", "perturbed", "pchange",
+                                       "readw", "relevant"])
 _Scratch = namedtuple("_Scratch", ["words", "pose", "score", "active", "readw"])
 _EMPTY_READS = np.zeros((0, 0, 0), dtype=np.uint64)
 """The per-step reads where there are none (the synchronous update: reads follow from the stored states)."""
@@ -134,26 +136,46 @@ def _lowest_lane(a):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _stored_reads(words, regs, is_input, node, row, k, t, valid):  # pragma: no cover - compiled
-    """The lanes (of ``valid``) whose synchronous update of step ``t`` reads entry ``(node, row)`` on the stored
-    trajectory ``words`` (the free regulators' values of step ``t - 1``, the inputs' of step ``t``)."""
-    m = valid
-    for jj in range(k):
-        r = regs[node, jj]
-        w = words[t, r] if is_input[r] else words[t - 1, r]
-        if (row >> (k - 1 - jj)) & 1:
-            m &= w
-        else:
-            m &= ~w
-    return m
+def _stored_reads(words, regs, is_input, node, row, k, valid, out):  # pragma: no cover - compiled
+    """``out[t]`` = the lanes (of ``valid``) whose synchronous update of step ``t`` reads entry ``(node, row)`` on the
+    stored trajectory ``words`` (the free regulators' values of step ``t - 1``, the inputs' of step ``t``), t = 1 .. T.
+
+    Each regulator's row and polarity are looked up once, not at every step (in-degree 3: three loads and six word
+    operations a step; about 20 of the 25 us a call spent here, docs/performance.md, ninth session)."""
+    T = words.shape[0] - 1
+    if k == 3:
+        r0 = regs[node, 0]
+        r1 = regs[node, 1]
+        r2 = regs[node, 2]
+        d0 = 0 if is_input[r0] else 1
+        d1 = 0 if is_input[r1] else 1
+        d2 = 0 if is_input[r2] else 1
+        p0 = _FULL if (row >> 2) & 1 else np.uint64(0)  # (~(w ^ p) is w where the row's bit is 1, ~w where it is 0)
+        p1 = _FULL if (row >> 1) & 1 else np.uint64(0)
+        p2 = _FULL if row & 1 else np.uint64(0)
+        for t in range(1, T + 1):
+            out[t] = valid & ~(words[t - d0, r0] ^ p0) & ~(words[t - d1, r1] ^ p1) & ~(words[t - d2, r2] ^ p2)
+        return
+    for t in range(1, T + 1):
+        m = valid
+        for jj in range(k):
+            r = regs[node, jj]
+            w = words[t, r] if is_input[r] else words[t - 1, r]
+            if (row >> (k - 1 - jj)) & 1:
+                m &= w
+            else:
+                m &= ~w
+        out[t] = m
 
 
 @numba.njit(cache=True, nogil=True)
 def _read_anywhere(words, regs, kdeg, is_input, node, row, n):  # pragma: no cover - compiled
     """Whether some trial reads entry ``(node, row)`` at some step of the stored trajectories ``words`` (synchronous)."""
     valid = _FULL if n == 64 else (np.uint64(1) << np.uint64(n)) - np.uint64(1)
+    reads = np.zeros(words.shape[0], dtype=np.uint64)
+    _stored_reads(words, regs, is_input, node, row, kdeg[node], valid, reads)
     for t in range(1, words.shape[0]):
-        if _stored_reads(words, regs, is_input, node, row, kdeg[node], t, valid) != 0:
+        if reads[t] != 0:
             return True
     return False
 
@@ -189,8 +211,8 @@ def _zero_cum_from(score, phase, coef, out, lanes, first):  # pragma: no cover -
             out[j, t] = acc
 
 
-def _schedule(batch: TrialBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The network-independent per-step facts of the batch: (phase, odd, sound, perturbed)."""
+def _schedule(batch: TrialBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The network-independent per-step facts of the batch: (phase, odd, sound, perturbed, pchange)."""
     n, T = batch.n, batch.steps
     t = np.arange(T + 1)
     phase = np.zeros((T + 1, n), dtype=np.int64)
@@ -202,7 +224,9 @@ def _schedule(batch: TrialBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     lanes = np.uint64(1) << np.arange(n, dtype=np.uint64)
     word = lambda flags: np.bitwise_or.reduce(np.where(flags, lanes, np.uint64(0)), axis=1)  # noqa: E731
     perturbed = batch.perturb_step[None, :] == t[:, None]
-    return phase, word(phase % 2 == 1), word(sound), word(perturbed)
+    change = np.zeros((T + 1, n), dtype=bool)
+    change[1:] = phase[1:] != phase[:-1]
+    return phase, word(phase % 2 == 1), word(sound), word(perturbed), word(change)
 
 
 def supports(batch: TrialBatch) -> bool:
@@ -292,14 +316,14 @@ def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, w
     pose[T + 1, :, :n] = r_final.T
     score = np.zeros(T + 1, dtype=np.uint64)
     score[1:] = np.bitwise_or.reduce(r_score.astype(np.uint64).T * lanes, axis=1)
-    phase, odd, sound, perturbed = _schedule(batch)
+    phase, odd, sound, perturbed, pchange = _schedule(batch)
     zcum = np.zeros((n, T + 1))
     _zero_cum(score, phase, batch.coef, zcum)
     is_input = np.zeros(kn.n, dtype=np.bool_)
     is_input[list(coupling.input_nodes)] = True
     records = (is_input, pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world))
     reach = relevant_nodes(kn, coupling)
-    return Reference(words, pose, score, sums, zcum, phase, odd, sound, perturbed, records, flipw=flip_words(batch, N),
+    return Reference(words, pose, score, sums, zcum, phase, odd, sound, perturbed, pchange, records, flipw=flip_words(batch, N),
                      draws=draws_record(batch.draws) if asynchronous else None, readw=readw,
                      relevant=np.array([i for i in kn.free if reach[i]], dtype=np.int64))
 
@@ -320,6 +344,46 @@ def _next_read(reads, j, t, T):  # pragma: no cover - compiled
     return T + 1
 
 
+# The phase score sums and the lower bound of a pass, per lane (SIMD loops rather than a loop over the lanes whose
+# score changed or is zero: those two were about a fifth of a step of a bounded pass, docs/performance.md, ninth
+# session).  ``dcnt[j]``: lane j's score changes against the stored scores in its current phase, not yet in the sums
+# (added at its next phase change and at the end); ``lz[j]``: the sum of ``cf[j]`` (the coefficient of its current
+# phase) over its zero scores in the steps it was active.  The bound's check adds the lanes' ``lz`` to the rest of the
+# bound only when the zeros since the last addition, each counted at the largest coefficient, could have crossed it:
+# the check then fires at the same step as one made at every step.
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _tally(dcnt, lz, cf, sc, stored, active, zeros, L):  # pragma: no cover - compiled
+    """For the lanes ``j < L``: ``dcnt[j]`` += the change of score ``sc[j]`` against bit j of ``stored`` (lanes of
+    ``active``), ``lz[j]`` += ``cf[j]`` for the lanes of ``zeros``."""
+    one = np.uint64(1)
+    for j in range(L):
+        sh = np.uint64(j)
+        dcnt[j] += (np.int64(sc[j]) - np.int64((stored >> sh) & one)) * np.int64((active >> sh) & one)
+        lz[j] += cf[j] * np.float64((zeros >> sh) & one)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _bound_of(lb, lz, o, n):  # pragma: no cover - compiled
+    """``lb`` plus the zeros of the lanes ``o .. o + n - 1`` (in lane order)."""
+    acc = lb
+    for jj in range(n):
+        acc += lz[o + jj]
+    return acc
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _largest_coef(coef):  # pragma: no cover - compiled
+    """The largest phase coefficient of the batch, made larger by a millionth (an upper bound of one zero's share of
+    the bound whatever the rounding of the sums)."""
+    c = 0.0
+    for j in range(coef.shape[0]):
+        for p in range(coef.shape[1]):
+            c = max(c, coef[j, p])
+    return c * (1.0 + 1e-6)
+
+
 @numba.njit(cache=True, nogil=True)
 def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bound_total, store):  # pragma: no cover - compiled
     regs, kdeg, masks, free = net
@@ -335,12 +399,13 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
     first_read = 0
     last_read = 0
     frontier = np.full(n, T, dtype=np.int64)  # steps up to which each lane's candidate zeros are known
+    if D is None:  # synchronous: the entry a node reads follows from the state before the step
+        _stored_reads(R.words, regs, is_input, node, row, k, valid, reads)
+    else:  # the other schemes: the reads recorded with the reference
+        for t in range(1, T + 1):
+            reads[t] = valid & R.readw[t, node, row]
     for t in range(1, T + 1):
-        if D is None:  # synchronous: the entry a node reads follows from the state before the step
-            m = _stored_reads(R.words, regs, is_input, node, row, k, t, valid)
-        else:  # the other schemes: the reads recorded with the reference
-            m = valid & R.readw[t, node, row]
-        reads[t] = m
+        m = reads[t]
         if m != 0:
             fresh = m & ~affected
             while fresh:
@@ -381,15 +446,32 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
     mt = np.zeros(masks.shape[1], dtype=np.uint64)
     sel = np.arange(n)
     active = np.uint64(0)
-    # lower bound of the sum of the candidate's errors: its zeros up to each lane's frontier
+    # lower bound of the sum of the candidate's errors: its zeros up to each lane's frontier (+ the lanes' lz)
     lb = 0.0
     for j in range(n):
         lb += R.zcum[j, frontier[j]]
     if use_bound and lb > bound_total:
         return sums, affected, True, 0, first_read, 0
+    dcnt = np.zeros(64, dtype=np.int64)
+    lz = np.zeros(64)
+    cf = np.zeros(64)
+    for j in range(n):
+        cf[j] = tr.coef[j, R.phase[first_read, j]]
+    cmax = _largest_coef(tr.coef)
+    slack = bound_total - lb
+    est = 0.0
     simulated = 0
     last_active = 0
+    tnow = first_read
     for t in range(first_read, T + 1):
+        tnow = t
+        pcw = R.pchange[t]  # the lanes' phase changes: their score changes into the sums, their new coefficient
+        while pcw:
+            j, bit = _lowest_lane(pcw)
+            pcw ^= bit
+            sums[j, R.phase[t - 1, j]] += dcnt[j]
+            dcnt[j] = 0
+            cf[j] = tr.coef[j, R.phase[t, j]]
         join = reads[t] & ~active
         if active == 0 and join == 0:
             if t > last_read:
@@ -433,6 +515,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                     # merged: identical to the stored trajectory until its next read of the entry
                     nxt = _next_read(reads, j, t, T)
                     lb += R.zcum[j, nxt - 1] - R.zcum[j, t - 1]
+                    est = np.inf  # (the bound is added up at this step's check)
             join = reads[t] & ~active
         if join != 0:
             for i in range(N):
@@ -530,17 +613,8 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
         sw = pr.lane_word(sc, n) & active
         if store:
             S.score[t] = sw
-        d = (sw ^ R.score[t]) & active
-        while d:
-            j, bit = _lowest_lane(d)
-            d ^= bit
-            sums[j, R.phase[t, j]] += 1 if sw & bit else -1
-        if use_bound:
-            z = active & ~sw
-            while z:
-                j, bit = _lowest_lane(z)
-                z ^= bit
-                lb += tr.coef[j, R.phase[t, j]]
+        zeros = active & ~sw
+        _tally(dcnt, lz, cf, sc, R.score[t], active, zeros, L)
         simulated += pr.popcount(active)
         if store and t == T:
             for j in range(L):
@@ -549,8 +623,18 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                 S.pose[T + 1, 2, j] = ths[j]
                 S.pose[T + 1, 3, j] = cs[j]
                 S.pose[T + 1, 4, j] = sn[j]
-        if use_bound and lb > bound_total:
-            return sums, affected, True, simulated, first_read, last_active
+        if use_bound:
+            est += pr.popcount(zeros) * cmax
+            if est > slack:
+                bnd = _bound_of(lb, lz, 0, n)
+                if bnd > bound_total:
+                    for j in range(n):
+                        sums[j, R.phase[t, j]] += dcnt[j]
+                    return sums, affected, True, simulated, first_read, last_active
+                slack = bound_total - bnd
+                est = 0.0
+    for j in range(n):
+        sums[j, R.phase[tnow, j]] += dcnt[j]
     return sums, affected, False, simulated, first_read, last_active
 
 
@@ -597,7 +681,7 @@ def _commit(first, last, S, R):  # pragma: no cover - compiled
 
 
 def _ref_arrays(ref: Reference) -> _RefArrays:
-    return _RefArrays(ref.words, ref.pose, ref.score, ref.sums, ref.zcum, ref.phase, ref.odd, ref.sound, ref.perturbed,
+    return _RefArrays(ref.words, ref.pose, ref.score, ref.sums, ref.zcum, ref.phase, ref.odd, ref.sound, ref.perturbed, ref.pchange,
                       _EMPTY_READS if ref.readw is None else ref.readw, ref.relevant)
 
 
@@ -711,14 +795,16 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
     last_read = np.zeros(G, dtype=np.int64)
     lb = np.zeros(G)
     frontier = np.full(n, T, dtype=np.int64)
+    rc = np.zeros(T + 1, dtype=np.uint64)
     for c in range(G):
         node = cands[c, 0]
         row = cands[c, 1]
         k = kdeg[node]
         frontier[:] = T
         aff = np.uint64(0)
+        _stored_reads(R.words, regs, is_input, node, row, k, valid, rc)
         for t in range(1, T + 1):
-            m = _stored_reads(R.words, regs, is_input, node, row, k, t, valid)
+            m = rc[t]
             if m != 0:
                 reads[t] |= m << np.uint64(c * s)
                 fresh = m & ~aff
@@ -771,9 +857,32 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
     lwords = np.zeros(4, dtype=np.uint64)
     cv = pr.code_values(W.code)
     active = np.uint64(0)
+    # the phase score sums and the bound per lane, as in _resim (each candidate's lanes as a pass of its own)
+    dcnt = np.zeros(64, dtype=np.int64)
+    lz = np.zeros(64)
+    cf = np.zeros(64)
+    tt0 = min(t0, T)
+    for c in range(G):
+        for jj in range(n):
+            cf[c * s + jj] = tr.coef[jj, R.phase[tt0, jj]]
+    cmax = _largest_coef(tr.coef)
+    slack = np.zeros(G)
+    est = np.zeros(G)
+    for c in range(G):
+        slack[c] = bound_total[c] - lb[c]
+    tnow = tt0
     for t in range(t0, T + 1):
         if alive == 0:
             break
+        tnow = t
+        pcw = _spread(R.pchange[t], s, G)
+        while pcw:
+            j, bit = _lowest_lane(pcw)
+            pcw ^= bit
+            tj = trial[j]
+            sums[group[j], tj, R.phase[t - 1, tj]] += dcnt[j]
+            dcnt[j] = 0
+            cf[j] = tr.coef[tj, R.phase[t, tj]]
         reads_t = reads[t] & alive
         join = reads_t & ~active
         if active == 0 and join == 0:
@@ -823,6 +932,7 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
                     nxt = _next_read(reads, j, t, T)
                     tj = trial[j]
                     lb[group[j]] += R.zcum[tj, nxt - 1] - R.zcum[tj, t - 1]
+                    est[group[j]] = np.inf
             join = reads_t & ~active
         if join != 0:
             for i in range(N):
@@ -913,24 +1023,8 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
         sw = (pr.lane_word(sc[lo:], ml) << slo) & active
         if store:
             S.score[t] = sw
-        d = (sw ^ _spread(R.score[t], s, G)) & active
-        while d:
-            j, bit = _lowest_lane(d)
-            d ^= bit
-            tj = trial[j]
-            sums[group[j], tj, R.phase[t, tj]] += 1 if sw & bit else -1
-        if use_bound:
-            for c in range(G):  # (each candidate's sum in a register, its lanes in the order of a pass of its own)
-                z = active & ~sw & gmask[c]
-                if z == 0:
-                    continue
-                acc = lb[c]
-                while z:
-                    j, bit = _lowest_lane(z)
-                    z ^= bit
-                    tj = trial[j]
-                    acc += tr.coef[tj, R.phase[t, tj]]
-                lb[c] = acc
+        zeros = active & ~sw
+        _tally(dcnt[lo:], lz[lo:], cf[lo:], sc[lo:], _spread(R.score[t], s, G) >> slo, active >> slo, zeros >> slo, ml)
         for c in range(G):
             simulated[c] += pr.popcount(active & gmask[c])
         if store and t == T:
@@ -945,10 +1039,24 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
                 S.pose[T + 1, 4, j] = sn[j]
         if use_bound:
             for c in range(G):  # checked, as in a pass of its own, only at a step where the candidate had active lanes
-                if last[c] == t and (alive & gmask[c]) and lb[c] > bound_total[c]:
-                    rejected[c] = True
-                    alive &= ~gmask[c]
-                    active &= ~gmask[c]
+                if last[c] == t and (alive & gmask[c]):
+                    est[c] += pr.popcount(zeros & gmask[c]) * cmax
+                    if est[c] > slack[c]:
+                        bnd = _bound_of(lb[c], lz, c * s, n)
+                        if bnd > bound_total[c]:
+                            rejected[c] = True
+                            alive &= ~gmask[c]
+                            active &= ~gmask[c]
+                            for jj in range(n):
+                                sums[c, jj, R.phase[t, jj]] += dcnt[c * s + jj]
+                                dcnt[c * s + jj] = 0
+                        else:
+                            slack[c] = bound_total[c] - bnd
+                            est[c] = 0.0
+    for c in range(G):
+        if affected[c] != 0 and not rejected[c]:
+            for jj in range(n):
+                sums[c, jj, R.phase[tnow, jj]] += dcnt[c * s + jj]
     return sums, affected, rejected, simulated, first, last
 
 
