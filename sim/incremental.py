@@ -43,12 +43,24 @@ MAX_TRIALS = 64
 """At most one 64-bit word of trials."""
 SPARSE = 6
 """With at most this many active lanes a step runs lane by lane; with more, every lane in SIMD loops (both exact)."""
-MERGE_EVERY = 8
-"""The steps between two merge checks (``t % MERGE_EVERY == 0``).  A lane back on the stored trajectory (same
-relevant state, same pose) stays on it until it next reads the flipped entry, so finding it a few steps late
-only simulates those steps again, to the same values: exact whenever it is checked.  Checking at every step
-cost more than the steps it saved (a paper-schedule run of 1000 + 4000 iterations about 9 % faster with 8;
-docs/performance.md, eighth session)."""
+BLOCK = 8
+"""The steps of a block: a re-simulated lane joins and merges back only at a block's first step (``t = 1, 9, 17, ...``),
+and the reference keeps the poses of those steps alone.
+
+* Joining early is exact: a lane whose first read of the flipped entry is at step t joins at the first step c of its
+  block, and until t it does what the stored trajectory did (the changed entry is not read), to the same values.
+* Merging is exact: a lane back on the stored trajectory (the same relevant state, a bit-identical pose) at a block's
+  first step that does not read the entry in that block stays on the stored trajectory until the block of its next
+  read, where it joins again.
+* What it saves: a merge check every step cost more than the steps it saved (a paper-schedule run of 1000 + 4000
+  iterations about 9 % faster with checks every 8th step; docs/performance.md, eighth session); the reference's poses
+  take an eighth of the memory, and a pass that keeps its changed steps writes an eighth of the poses (ninth session)."""
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _checkpoint(t, T):  # pragma: no cover - compiled
+    """The first step of step t's block (:data:`BLOCK`), or T + 1 for t = T + 1 (no such step)."""
+    return t - (t - 1) % BLOCK if t <= T else T + 1
 
 
 @dataclass
@@ -59,9 +71,10 @@ class Reference:
     ----------
     words : ndarray of shape (T + 1, N), dtype=uint64
         Bit-sliced BN state after each step (row 0: the initial state).
-    pose : ndarray of shape (T + 2, 5, L), float64
-        ``pose[t, :, j]``: trial j's pose (x, y, theta, cos theta, sin theta) at the sensor reading of
-        step t (after its perturbation); row T + 1: the final pose.  Lanes ``>= n`` are zero.
+    pose : ndarray of shape (Q, 5, L), float64
+        ``pose[q, :, j]``: trial j's pose (x, y, theta, cos theta, sin theta) at the sensor reading of step
+        ``1 + q * BLOCK`` (after its perturbation), the first step of block q (:data:`BLOCK`; ``Q = (T - 1) // BLOCK + 1``
+        blocks).  Lanes ``>= n`` are zero.
     score : ndarray of shape (T + 1,), uint64  (bit j of row t: trial j's score of step t)
     sums : ndarray of shape (n, P), int64  (phase score sums)
     zcum : ndarray of shape (n, T + 1), float64  (per trial: sum of c_p over its zero scores in steps 1..t)
@@ -306,14 +319,13 @@ def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, w
     asynchronous = batch.draws is not None and batch.draws.scheme.mode != "synchronous"
     readw = np.zeros((T + 1, N, kn.tables.shape[1]), dtype=np.uint64) if asynchronous else None
     sums, _, _, _, rec = _call(kn, batch, coupling, world, record=True, track=asynchronous, bound=None, step_reads=readw)
-    r_states, r_pose, _, _, _, _, r_score, r_final = rec
+    r_states, r_pose, _, _, _, _, r_score, _ = rec
     lanes = np.uint64(1) << np.arange(n, dtype=np.uint64)
     words = np.zeros((T + 1, N), dtype=np.uint64)
     words[0] = np.bitwise_or.reduce(batch.state0.astype(np.uint64).T * lanes, axis=1)
     words[1:] = np.bitwise_or.reduce(r_states.astype(np.uint64).transpose(1, 2, 0) * lanes, axis=2)
-    pose = np.zeros((T + 2, 5, (n + 15) & ~15))
-    pose[1 : T + 1, :, :n] = r_pose.transpose(1, 2, 0)
-    pose[T + 1, :, :n] = r_final.T
+    pose = np.zeros(((T - 1) // BLOCK + 1, 5, (n + 15) & ~15))
+    pose[:, :, :n] = r_pose[:, ::BLOCK].transpose(1, 2, 0)
     score = np.zeros(T + 1, dtype=np.uint64)
     score[1:] = np.bitwise_or.reduce(r_score.astype(np.uint64).T * lanes, axis=1)
     phase, odd, sound, perturbed, pchange = _schedule(batch)
@@ -392,9 +404,10 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
     N = kdeg.size
     one = np.uint64(1)
     valid = _FULL if n == 64 else (one << np.uint64(n)) - one
-    # 1. lanes reading (node, row) at each step of the stored trajectories
+    # 1. lanes reading (node, row) at each step of the stored trajectories, and in each block
     k = kdeg[node]
     reads = np.zeros(T + 1, dtype=np.uint64)
+    breads = np.zeros((T - 1) // BLOCK + 1, dtype=np.uint64)
     affected = np.uint64(0)
     first_read = 0
     last_read = 0
@@ -407,11 +420,12 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
     for t in range(1, T + 1):
         m = reads[t]
         if m != 0:
+            breads[(t - 1) // BLOCK] |= m
             fresh = m & ~affected
             while fresh:
                 j, bit = _lowest_lane(fresh)
                 fresh ^= bit
-                frontier[j] = t - 1
+                frontier[j] = _checkpoint(t, T) - 1
             affected |= m
             if first_read == 0:
                 first_read = t
@@ -419,6 +433,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
     sums = R.sums.copy()
     if affected == 0:
         return sums, affected, False, 0, 0, 0
+    first = _checkpoint(first_read, T)
     # 2. lock-step re-simulation of the active lanes (the physics of all lanes in SIMD loops)
     words = np.zeros(N, dtype=np.uint64)
     new = np.zeros(N, dtype=np.uint64)
@@ -451,19 +466,21 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
     for j in range(n):
         lb += R.zcum[j, frontier[j]]
     if use_bound and lb > bound_total:
-        return sums, affected, True, 0, first_read, 0
+        return sums, affected, True, 0, first, 0
     dcnt = np.zeros(64, dtype=np.int64)
     lz = np.zeros(64)
     cf = np.zeros(64)
     for j in range(n):
-        cf[j] = tr.coef[j, R.phase[first_read, j]]
+        cf[j] = tr.coef[j, R.phase[first, j]]
+        par[j] = R.phase[first, j] & 1
     cmax = _largest_coef(tr.coef)
     slack = bound_total - lb
     est = 0.0
     simulated = 0
     last_active = 0
-    tnow = first_read
-    for t in range(first_read, T + 1):
+    tnow = first
+    sparse = True
+    for t in range(first, T + 1):
         tnow = t
         pcw = R.pchange[t]  # the lanes' phase changes: their score changes into the sums, their new coefficient
         while pcw:
@@ -472,26 +489,24 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
             sums[j, R.phase[t - 1, j]] += dcnt[j]
             dcnt[j] = 0
             cf[j] = tr.coef[j, R.phase[t, j]]
-        join = reads[t] & ~active
-        if active == 0 and join == 0:
-            if t > last_read:
-                break
-            continue
-        # perturbations, then the merge check for lanes that were active in step t - 1
-        if active != 0:
+            par[j] = R.phase[t, j] & 1
+        if active != 0:  # this step's perturbations
             pt = R.perturbed[t] & active
             while pt:
                 j, bit = _lowest_lane(pt)
                 pt ^= bit
                 ths[j] = pr.turn(ths[j], tr.perturb_angle[j])
                 cs[j], sn[j] = pr.heading(ths[j])
-            if t % MERGE_EVERY == 0:  # (the merge check, every few steps: see MERGE_EVERY)
+        check = (t - 1) % BLOCK == 0
+        if check:  # a block's first step: merges (lanes back on the stored trajectory that do not read the entry in the block), joins
+            q = (t - 1) // BLOCK
+            if active != 0:
                 diff = np.uint64(0)  # (the relevant nodes alone decide: relevant_nodes)
                 for fi in range(R.relevant.size):
                     i = R.relevant[fi]
                     diff |= words[i] ^ R.words[t - 1, i]
                 same = np.uint64(0)
-                cand = active & ~diff  # lanes whose state is back on the stored one: only their poses can match
+                cand = active & ~diff & ~breads[q]  # only these lanes' poses can make a merge
                 if cand == 0:
                     pass
                 elif pr.popcount(active) <= SPARSE:
@@ -499,42 +514,62 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                     while a:
                         j, bit = _lowest_lane(a)
                         a ^= bit
-                        if (xs[j] == R.pose[t, 0, j] and ys[j] == R.pose[t, 1, j] and ths[j] == R.pose[t, 2, j]
-                                and cs[j] == R.pose[t, 3, j] and sn[j] == R.pose[t, 4, j]):
+                        if (xs[j] == R.pose[q, 0, j] and ys[j] == R.pose[q, 1, j] and ths[j] == R.pose[q, 2, j]
+                                and cs[j] == R.pose[q, 3, j] and sn[j] == R.pose[q, 4, j]):
                             same |= bit
                 else:
                     for j in range(L):
-                        eq = ((xs[j] == R.pose[t, 0, j]) & (ys[j] == R.pose[t, 1, j]) & (ths[j] == R.pose[t, 2, j])
-                              & (cs[j] == R.pose[t, 3, j]) & (sn[j] == R.pose[t, 4, j]))
+                        eq = ((xs[j] == R.pose[q, 0, j]) & (ys[j] == R.pose[q, 1, j]) & (ths[j] == R.pose[q, 2, j])
+                              & (cs[j] == R.pose[q, 3, j]) & (sn[j] == R.pose[q, 4, j]))
                         same |= np.uint64(eq) << np.uint64(j)
-                merged = active & ~diff & same
+                merged = cand & same
                 while merged:
                     j, bit = _lowest_lane(merged)
                     merged ^= bit
                     active &= ~bit
-                    # merged: identical to the stored trajectory until its next read of the entry
-                    nxt = _next_read(reads, j, t, T)
-                    lb += R.zcum[j, nxt - 1] - R.zcum[j, t - 1]
+                    # merged: on the stored trajectory until the block of its next read of the entry
+                    back = _checkpoint(_next_read(reads, j, t, T), T)
+                    lb += R.zcum[j, back - 1] - R.zcum[j, t - 1]
                     est = np.inf  # (the bound is added up at this step's check)
-            join = reads[t] & ~active
-        if join != 0:
-            for i in range(N):
-                words[i] = (words[i] & ~join) | (R.words[t - 1, i] & join)
-            a = join
-            while a:
-                j, bit = _lowest_lane(a)
-                a ^= bit
-                xs[j] = R.pose[t, 0, j]
-                ys[j] = R.pose[t, 1, j]
-                ths[j] = R.pose[t, 2, j]
-                cs[j] = R.pose[t, 3, j]
-                sn[j] = R.pose[t, 4, j]
-            active |= join
+            join = breads[q] & ~active
+            if join != 0:
+                for i in range(N):
+                    words[i] = (words[i] & ~join) | (R.words[t - 1, i] & join)
+                a = join
+                while a:
+                    j, bit = _lowest_lane(a)
+                    a ^= bit
+                    xs[j] = R.pose[q, 0, j]
+                    ys[j] = R.pose[q, 1, j]
+                    ths[j] = R.pose[q, 2, j]
+                    cs[j] = R.pose[q, 3, j]
+                    sn[j] = R.pose[q, 4, j]
+                active |= join
+            sparse = pr.popcount(active) <= SPARSE  # (the active lanes change only here)
+            if store and active != 0:
+                if sparse:
+                    a = active
+                    while a:
+                        j, bit = _lowest_lane(a)
+                        a ^= bit
+                        S.pose[q, 0, j] = xs[j]
+                        S.pose[q, 1, j] = ys[j]
+                        S.pose[q, 2, j] = ths[j]
+                        S.pose[q, 3, j] = cs[j]
+                        S.pose[q, 4, j] = sn[j]
+                else:
+                    for j in range(L):
+                        S.pose[q, 0, j] = xs[j]
+                        S.pose[q, 1, j] = ys[j]
+                        S.pose[q, 2, j] = ths[j]
+                        S.pose[q, 3, j] = cs[j]
+                        S.pose[q, 4, j] = sn[j]
         if active == 0:
+            if t > last_read:
+                break
             continue
         last_active = t
         S.active[t] = active
-        sparse = pr.popcount(active) <= SPARSE
         # sensors (few active lanes: lane by lane; else every lane in SIMD loops, the active ones clamped)
         if sparse:
             for b in range(4):
@@ -557,23 +592,6 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
         words[W.sound] = (words[W.sound] & keep) | (R.sound[t] & active)
         for b in range(4):
             words[W.light[b]] = (words[W.light[b]] & keep) | (lwords[b] & active)
-        if store and sparse:
-            a = active
-            while a:
-                j, bit = _lowest_lane(a)
-                a ^= bit
-                S.pose[t, 0, j] = xs[j]
-                S.pose[t, 1, j] = ys[j]
-                S.pose[t, 2, j] = ths[j]
-                S.pose[t, 3, j] = cs[j]
-                S.pose[t, 4, j] = sn[j]
-        elif store:
-            for j in range(L):
-                S.pose[t, 0, j] = xs[j]
-                S.pose[t, 1, j] = ys[j]
-                S.pose[t, 2, j] = ths[j]
-                S.pose[t, 3, j] = cs[j]
-                S.pose[t, 4, j] = sn[j]
         if D is None:  # synchronous update (all lanes; only the active ones matter), then the step's flips (noisy:P)
             if vec:  # (the choices written out here, not in a helper: see sim.primitives.update3)
                 pr.update3v(words, pv)
@@ -597,7 +615,6 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
             for i in range(N):
                 S.words[t, i] = words[i]
         # move and score
-        pr.lane_bits(R.odd[t], n, par)
         if P.noisy or sparse:
             pr.lane_wheels(words[W.left], words[W.right], n, lw, rw)
             a = active
@@ -616,13 +633,6 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
         zeros = active & ~sw
         _tally(dcnt, lz, cf, sc, R.score[t], active, zeros, L)
         simulated += pr.popcount(active)
-        if store and t == T:
-            for j in range(L):
-                S.pose[T + 1, 0, j] = xs[j]
-                S.pose[T + 1, 1, j] = ys[j]
-                S.pose[T + 1, 2, j] = ths[j]
-                S.pose[T + 1, 3, j] = cs[j]
-                S.pose[T + 1, 4, j] = sn[j]
         if use_bound:
             est += pr.popcount(zeros) * cmax
             if est > slack:
@@ -630,18 +640,18 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                 if bnd > bound_total:
                     for j in range(n):
                         sums[j, R.phase[t, j]] += dcnt[j]
-                    return sums, affected, True, simulated, first_read, last_active
+                    return sums, affected, True, simulated, first, last_active
                 slack = bound_total - bnd
                 est = 0.0
     for j in range(n):
         sums[j, R.phase[tnow, j]] += dcnt[j]
-    return sums, affected, False, simulated, first_read, last_active
+    return sums, affected, False, simulated, first, last_active
 
 
 @numba.njit(cache=True, nogil=True)
 def _commit(first, last, S, R):  # pragma: no cover - compiled
-    """Copy the active lanes' steps ``first .. last`` of the scratch into the reference; returns the lanes changed."""
-    T = R.words.shape[0] - 1
+    """Copy the active lanes' steps ``first .. last`` of the scratch into the reference (poses at the blocks' first
+    steps); returns the lanes changed."""
     N = R.words.shape[1]
     L = R.pose.shape[2]
     changed = np.uint64(0)
@@ -657,25 +667,20 @@ def _commit(first, last, S, R):  # pragma: no cover - compiled
             for i in range(N):
                 for r in range(S.readw.shape[2]):
                     R.readw[t, i, r] = (R.readw[t, i, r] & ~a) | (S.readw[t, i, r] & a)
-        if pr.popcount(a) <= SPARSE:
-            b = a
-            while b:
-                j, bit = _lowest_lane(b)
-                b ^= bit
+        if (t - 1) % BLOCK == 0:
+            q = (t - 1) // BLOCK
+            if pr.popcount(a) <= SPARSE:
+                b = a
+                while b:
+                    j, bit = _lowest_lane(b)
+                    b ^= bit
+                    for c in range(5):
+                        R.pose[q, c, j] = S.pose[q, c, j]
+            else:  # (every lane, the active ones selected: SIMD loops; the scratch holds every lane of a dense step)
                 for c in range(5):
-                    R.pose[t, c, j] = S.pose[t, c, j]
-        else:  # (every lane, the active ones selected: SIMD loops; the scratch holds every lane of a dense step)
-            for c in range(5):
-                for j in range(L):
-                    if (a >> np.uint64(j)) & np.uint64(1):
-                        R.pose[t, c, j] = S.pose[t, c, j]
-        if t == T:
-            b = a
-            while b:
-                j, bit = _lowest_lane(b)
-                b ^= bit
-                for c in range(5):
-                    R.pose[T + 1, c, j] = S.pose[T + 1, c, j]
+                    for j in range(L):
+                        if (a >> np.uint64(j)) & np.uint64(1):
+                            R.pose[q, c, j] = S.pose[q, c, j]
         S.active[t] = 0
     return changed
 
@@ -745,8 +750,8 @@ def max_candidates(n: int) -> int:
 
 def new_scratch_many(ref: Reference) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Scratch arrays for :func:`resimulate_many` (every lane of the word)."""
-    T2 = ref.pose.shape[0]
-    return (np.zeros_like(ref.words), np.zeros((T2, 5, 64)), np.zeros_like(ref.score), np.zeros(ref.words.shape[0], dtype=np.uint64), _EMPTY_READS)
+    Q = ref.pose.shape[0]
+    return (np.zeros_like(ref.words), np.zeros((Q, 5, 64)), np.zeros_like(ref.score), np.zeros(ref.words.shape[0], dtype=np.uint64), _EMPTY_READS)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -788,8 +793,9 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
     masks = base_masks.copy()
     for c in range(G):
         masks[cands[c, 0], cands[c, 1]] ^= gmask[c]
-    # 1. per candidate: the lanes reading its entry at each step of the stored trajectories
+    # 1. per candidate: the lanes reading its entry at each step of the stored trajectories, and in each block
     reads = np.zeros(T + 1, dtype=np.uint64)
+    breads = np.zeros((T - 1) // BLOCK + 1, dtype=np.uint64)
     affected = np.zeros(G, dtype=np.uint64)
     first = np.zeros(G, dtype=np.int64)
     last_read = np.zeros(G, dtype=np.int64)
@@ -807,14 +813,15 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
             m = rc[t]
             if m != 0:
                 reads[t] |= m << np.uint64(c * s)
+                breads[(t - 1) // BLOCK] |= m << np.uint64(c * s)
                 fresh = m & ~aff
                 while fresh:
                     j, bit = _lowest_lane(fresh)
                     fresh ^= bit
-                    frontier[j] = t - 1
+                    frontier[j] = _checkpoint(t, T) - 1
                 aff |= m
                 if first[c] == 0:
-                    first[c] = t
+                    first[c] = _checkpoint(t, T)
                 last_read[c] = t
         affected[c] = aff
         for j in range(n):
@@ -865,12 +872,20 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
     for c in range(G):
         for jj in range(n):
             cf[c * s + jj] = tr.coef[jj, R.phase[tt0, jj]]
+            par[c * s + jj] = R.phase[tt0, jj] & 1
     cmax = _largest_coef(tr.coef)
     slack = np.zeros(G)
     est = np.zeros(G)
     for c in range(G):
         slack[c] = bound_total[c] - lb[c]
     tnow = tt0
+    later = 0  # the last read of the candidates still alive
+    for c in range(G):
+        if alive & gmask[c]:
+            later = max(later, last_read[c])
+    sparse = True
+    lo = 0
+    hi = 0
     for t in range(t0, T + 1):
         if alive == 0:
             break
@@ -883,16 +898,7 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
             sums[group[j], tj, R.phase[t - 1, tj]] += dcnt[j]
             dcnt[j] = 0
             cf[j] = tr.coef[tj, R.phase[t, tj]]
-        reads_t = reads[t] & alive
-        join = reads_t & ~active
-        if active == 0 and join == 0:
-            later = 0
-            for c in range(G):
-                if alive & gmask[c]:
-                    later = max(later, last_read[c])
-            if t > later:
-                break
-            continue
+            par[j] = R.phase[t, tj] & 1
         if active != 0:
             pt = _spread(R.perturbed[t], s, G) & active
             while pt:
@@ -900,69 +906,85 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
                 pt ^= bit
                 ths[j] = pr.turn(ths[j], tr.perturb_angle[trial[j]])
                 cs[j], sn[j] = pr.heading(ths[j])
-            if t % MERGE_EVERY == 0:  # (the merge check, every few steps: see MERGE_EVERY)
+        if (t - 1) % BLOCK == 0:  # a block's first step: merges and joins, as in _resim
+            q = (t - 1) // BLOCK
+            breads_q = breads[q] & alive
+            if active != 0:
                 diff = np.uint64(0)  # (the relevant nodes alone decide: relevant_nodes)
                 for fi in range(R.relevant.size):
                     i = R.relevant[fi]
                     diff |= words[i] ^ _spread(R.words[t - 1, i], s, G)
                 same = np.uint64(0)
-                a = active & ~diff
+                a = active & ~diff & ~breads_q
                 if pr.popcount(a) <= SPARSE:
                     while a:
                         j, bit = _lowest_lane(a)
                         a ^= bit
                         tj = trial[j]
-                        if (xs[j] == R.pose[t, 0, tj] and ys[j] == R.pose[t, 1, tj] and ths[j] == R.pose[t, 2, tj]
-                                and cs[j] == R.pose[t, 3, tj] and sn[j] == R.pose[t, 4, tj]):
+                        if (xs[j] == R.pose[q, 0, tj] and ys[j] == R.pose[q, 1, tj] and ths[j] == R.pose[q, 2, tj]
+                                and cs[j] == R.pose[q, 3, tj] and sn[j] == R.pose[q, 4, tj]):
                             same |= bit
                 else:  # (as in _resim: every lane of the candidates concerned, in SIMD loops)
                     for c in range(G):
                         if a & gmask[c]:
                             o = c * s
                             for jj in range(min(pr.lanes(n), 64 - o)):
-                                eq = ((xs[o + jj] == R.pose[t, 0, jj]) & (ys[o + jj] == R.pose[t, 1, jj]) & (ths[o + jj] == R.pose[t, 2, jj])
-                                      & (cs[o + jj] == R.pose[t, 3, jj]) & (sn[o + jj] == R.pose[t, 4, jj]))
+                                eq = ((xs[o + jj] == R.pose[q, 0, jj]) & (ys[o + jj] == R.pose[q, 1, jj]) & (ths[o + jj] == R.pose[q, 2, jj])
+                                      & (cs[o + jj] == R.pose[q, 3, jj]) & (sn[o + jj] == R.pose[q, 4, jj]))
                                 same |= np.uint64(eq) << np.uint64(o + jj)
                     same &= a
-                merged = active & same
+                merged = active & ~diff & ~breads_q & same
                 while merged:
                     j, bit = _lowest_lane(merged)
                     merged ^= bit
                     active &= ~bit
-                    nxt = _next_read(reads, j, t, T)
+                    back = _checkpoint(_next_read(reads, j, t, T), T)
                     tj = trial[j]
-                    lb[group[j]] += R.zcum[tj, nxt - 1] - R.zcum[tj, t - 1]
+                    lb[group[j]] += R.zcum[tj, back - 1] - R.zcum[tj, t - 1]
                     est[group[j]] = np.inf
-            join = reads_t & ~active
-        if join != 0:
-            for i in range(N):
-                words[i] = (words[i] & ~join) | (_spread(R.words[t - 1, i], s, G) & join)
-            a = join
+            join = breads_q & ~active
+            if join != 0:
+                for i in range(N):
+                    words[i] = (words[i] & ~join) | (_spread(R.words[t - 1, i], s, G) & join)
+                a = join
+                while a:
+                    j, bit = _lowest_lane(a)
+                    a ^= bit
+                    tj = trial[j]
+                    xs[j] = R.pose[q, 0, tj]
+                    ys[j] = R.pose[q, 1, tj]
+                    ths[j] = R.pose[q, 2, tj]
+                    cs[j] = R.pose[q, 3, tj]
+                    sn[j] = R.pose[q, 4, tj]
+                active |= join
+            sparse = pr.popcount(active) <= SPARSE
+            lo = 64
+            hi = 0
+            for c in range(G):
+                if active & gmask[c]:
+                    lo = min(lo, c * s)
+                    hi = max(hi, c * s + n)
+            lo &= ~15  # the SIMD loops cover lanes lo .. hi - 1: the candidates with active lanes (multiples of 16)
+            hi = min(64, (hi + 15) & ~15)
+            a = active if store else np.uint64(0)
             while a:
                 j, bit = _lowest_lane(a)
                 a ^= bit
-                tj = trial[j]
-                xs[j] = R.pose[t, 0, tj]
-                ys[j] = R.pose[t, 1, tj]
-                ths[j] = R.pose[t, 2, tj]
-                cs[j] = R.pose[t, 3, tj]
-                sn[j] = R.pose[t, 4, tj]
-            active |= join
+                S.pose[q, 0, j] = xs[j]
+                S.pose[q, 1, j] = ys[j]
+                S.pose[q, 2, j] = ths[j]
+                S.pose[q, 3, j] = cs[j]
+                S.pose[q, 4, j] = sn[j]
         if active == 0:
+            if t > later:
+                break
             continue
-        lo = 64
-        hi = 0
         for c in range(G):
             if active & gmask[c]:
                 last[c] = t
-                lo = min(lo, c * s)
-                hi = max(hi, c * s + n)
-        lo &= ~15  # the SIMD loops cover lanes lo .. hi - 1: the candidates with active lanes (multiples of 16)
-        hi = min(64, (hi + 15) & ~15)
         ml = hi - lo
         slo = np.uint64(lo)
         S.active[t] = active
-        sparse = pr.popcount(active) <= SPARSE
         if sparse:
             for b in range(4):
                 lwords[b] = 0
@@ -986,15 +1008,6 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
         words[W.sound] = (words[W.sound] & keep) | (_spread(R.sound[t], s, G) & active)
         for b in range(4):
             words[W.light[b]] = (words[W.light[b]] & keep) | (lwords[b] & active)
-        a = active if store else np.uint64(0)
-        while a:
-            j, bit = _lowest_lane(a)
-            a ^= bit
-            S.pose[t, 0, j] = xs[j]
-            S.pose[t, 1, j] = ys[j]
-            S.pose[t, 2, j] = ths[j]
-            S.pose[t, 3, j] = cs[j]
-            S.pose[t, 4, j] = sn[j]
         if vec:  # (the choices written out here, not in a helper: see sim.primitives.update3)
             pr.update3v(words, pv)
         elif k3:
@@ -1006,7 +1019,6 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
         if store:
             for i in range(N):
                 S.words[t, i] = words[i]
-        pr.lane_bits(_spread(R.odd[t], s, G) >> slo, ml, par[lo:])
         if P.noisy or sparse:
             pr.lane_wheels(words[W.left] >> slo, words[W.right] >> slo, ml, lw[lo:], rw[lo:])
             a = active
@@ -1027,16 +1039,6 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
         _tally(dcnt[lo:], lz[lo:], cf[lo:], sc[lo:], _spread(R.score[t], s, G) >> slo, active >> slo, zeros >> slo, ml)
         for c in range(G):
             simulated[c] += pr.popcount(active & gmask[c])
-        if store and t == T:
-            a = active
-            while a:
-                j, bit = _lowest_lane(a)
-                a ^= bit
-                S.pose[T + 1, 0, j] = xs[j]
-                S.pose[T + 1, 1, j] = ys[j]
-                S.pose[T + 1, 2, j] = ths[j]
-                S.pose[T + 1, 3, j] = cs[j]
-                S.pose[T + 1, 4, j] = sn[j]
         if use_bound:
             for c in range(G):  # checked, as in a pass of its own, only at a step where the candidate had active lanes
                 if last[c] == t and (alive & gmask[c]):
@@ -1050,6 +1052,10 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
                             for jj in range(n):
                                 sums[c, jj, R.phase[t, jj]] += dcnt[c * s + jj]
                                 dcnt[c * s + jj] = 0
+                            later = 0
+                            for cc in range(G):
+                                if alive & gmask[cc]:
+                                    later = max(later, last_read[cc])
                         else:
                             slack[c] = bound_total[c] - bnd
                             est[c] = 0.0
@@ -1063,7 +1069,6 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
 @numba.njit(cache=True, nogil=True)
 def _commit_lanes(first, last, shift, S, R):  # pragma: no cover - compiled
     """:func:`_commit` of the candidate whose lanes start at ``shift`` in the scratch of :func:`resimulate_many`."""
-    T = R.words.shape[0] - 1
     N = R.words.shape[1]
     n = R.sums.shape[0]
     valid = _FULL if n == 64 else (np.uint64(1) << np.uint64(n)) - np.uint64(1)
@@ -1075,14 +1080,14 @@ def _commit_lanes(first, last, shift, S, R):  # pragma: no cover - compiled
         for i in range(N):
             R.words[t, i] = (R.words[t, i] & ~a) | ((S.words[t, i] >> sh) & a)
         R.score[t] = (R.score[t] & ~a) | ((S.score[t] >> sh) & a)
-        b = a
-        while b:
-            j, bit = _lowest_lane(b)
-            b ^= bit
-            for c in range(5):
-                R.pose[t, c, j] = S.pose[t, c, j + shift]
-                if t == T:
-                    R.pose[T + 1, c, j] = S.pose[T + 1, c, j + shift]
+        if (t - 1) % BLOCK == 0:
+            q = (t - 1) // BLOCK
+            b = a
+            while b:
+                j, bit = _lowest_lane(b)
+                b ^= bit
+                for c in range(5):
+                    R.pose[q, c, j] = S.pose[q, c, j + shift]
 
 
 def resimulate_many(
