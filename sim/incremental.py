@@ -318,7 +318,7 @@ def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, w
         raise ParameterError(f"Incremental re-simulation handles at most {MAX_TRIALS} trials; got {n}.")
     asynchronous = batch.draws is not None and batch.draws.scheme.mode != "synchronous"
     readw = np.zeros((T + 1, N, kn.tables.shape[1]), dtype=np.uint64) if asynchronous else None
-    sums, _, _, _, rec = _call(kn, batch, coupling, world, record=True, track=asynchronous, bound=None, step_reads=readw)
+    sums, _, _, _, rec, _ = _call(kn, batch, coupling, world, record=True, track=asynchronous, bound=None, step_reads=readw)
     r_states, r_pose, _, _, _, _, r_score, _ = rec
     lanes = np.uint64(1) << np.arange(n, dtype=np.uint64)
     words = np.zeros((T + 1, N), dtype=np.uint64)

@@ -47,7 +47,8 @@ from sim.update_kernel import draws_record, scheme_update
 @numba.njit(cache=True, nogil=True)
 def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
     # noisy: None for a noiseless world (numba then compiles a specialisation without the noise code: 2.5 % of a
-    # step, measured), else True; P.noisy says the same (_noise_flag)
+    # step, measured), else True; P.noisy says the same (_noise_flag).  rec: None records nothing (and its arrays
+    # are not passed: each array an entry unboxes costs about 0.2 us), else a Record
     regs, kdeg, tabs, free = net
     sel = opt.sel
     n = sel.size
@@ -140,7 +141,7 @@ def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
             words[W.sound] = snd
             for b in range(4):
                 words[W.light[b]] = lwords[b]
-            if rec.on:
+            if rec is not None and rec.on:
                 for j in range(m):
                     g = sel[c0 + j]
                     rec.pose[g, t - 1, 0] = xs[j]
@@ -176,7 +177,7 @@ def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
                     xs[j], ys[j], ths[j], cs[j], sn[j] = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
                     sc[j] = pr.score(before, pr.dist2(xs[j], ys[j], P.light_x, P.light_y), ph[j])
             else:
-                if rec.on:
+                if rec is not None and rec.on:
                     pr.lane_wheels(words[W.left], words[W.right], m, lw, rw)
                 pr.lane_moves(xs, ys, ths, cs, sn, words[W.left], words[W.right], m, P, par, sc)
             for j in range(pr.lanes(m)):  # (lanes >= m count too, harmlessly: a SIMD loop)
@@ -185,7 +186,7 @@ def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
                 for j in range(m):
                     if not sc[j]:
                         lb += cf[j]
-            if rec.on:
+            if rec is not None and rec.on:
                 for j in range(m):
                     g = sel[c0 + j]
                     sh = np.uint64(j)
@@ -198,19 +199,22 @@ def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
             if opt.use_bound and lb > opt.bound_total:
                 for j in range(m):
                     sums[sel[c0 + j], ph[j]] += cnt[j]
-                return sums, simulated, True
+                return sums, simulated, True, np.empty(0)
         for j in range(m):
             sums[sel[c0 + j], ph[j]] += cnt[j]
         if opt.track:
             pr.flush_reads(acc, kdeg, free, sel, c0, m, opt.reads)
-        if rec.on:
+        if rec is not None and rec.on:
             pr.record_final(rec.final, sel, c0, m, xs, ys, ths, cs, sn)
-    return sums, simulated, False
+    # the errors (sim.scoring.errors_from_sums bit for bit: errors_of), here rather than in a call of their own from Python
+    errors = pr.errors_of_sums(sums, tr.coef) if tr.coef.shape[1] < 8 else np.empty(0)
+    return sums, simulated, False, errors
 
 
-# What a call that records nothing passes (shared: the kernel never writes an empty array); building these
-# and the world's and coupling's records on every call was about 30 of the 72 us that `evaluate` spent in
-# Python beside the simulation (docs/performance.md, seventh session).
+# What a call under an update scheme that records nothing passes (shared: the kernel never writes an empty array;
+# the deterministic update's evaluations pass None); building these and the world's and coupling's records on every
+# call was about 30 of the 72 us that `evaluate` spent in Python beside the simulation (docs/performance.md, seventh
+# session).
 _E3 = np.zeros((0, 0, 0), dtype=np.uint8)
 _E2 = np.zeros((0, 0), dtype=np.uint8)
 _NO_RECORD = Record(False, _E3, np.zeros((0, 0, 0)), _E2, _E2, _E2, _E2, _E2, np.zeros((0, 5)), np.zeros((0, 0, 0), dtype=np.uint64))
@@ -258,8 +262,11 @@ def _selection(n: int, trials) -> np.ndarray:
     return np.ascontiguousarray(trials, dtype=np.int64)
 
 
-def _drop_entry(key, _ref=None) -> None:
-    _ENTRIES.pop(key, None)
+def _dropper(key):
+    """The weak references' callback that drops ``key``'s entry (bound to the dict itself: at interpreter exit the
+    module's globals may already be gone when the last batches die)."""
+    entries = _ENTRIES
+    return lambda _ref: entries.pop(key, None)
 
 
 def _fast_call(kn, batch, coupling, world, track, bound, trials, known_lb):
@@ -267,23 +274,25 @@ def _fast_call(kn, batch, coupling, world, track, bound, trials, known_lb):
     hit = _ENTRIES.get(key)
     if hit is None or hit[0]() is not kn or hit[1]() is not batch or hit[2] is not world or hit[3] is not coupling:
         P, W = _records(world, coupling)
-        drop = functools.partial(_drop_entry, key)
-        hit = (weakref.ref(kn, drop), weakref.ref(batch, drop), world, coupling, pr.net_arrays(kn), W, pr.trial_arrays(batch), P, None)
+        drop = _dropper(key)
+        hit = (weakref.ref(kn, drop), weakref.ref(batch, drop), world, coupling, pr.net_arrays(kn), W, pr.trial_arrays(batch), P, None, None)
         if len(_ENTRIES) >= _MAX_ENTRIES:
             _ENTRIES.clear()
         _ENTRIES[key] = hit
+    plain = not track and bound is None and trials is None and known_lb == 0.0  # (the whole batch, nothing else: args kept)
+    if plain and hit[9] is not None:
+        return (*interruptible(hit[8], *hit[9]), _NO_READS)
     n = batch.n
     reads = np.zeros((n, *kn.tables.shape), dtype=np.bool_) if track else _NO_READS
     sel = _selection(n, trials)
-    args = (*hit[4:8], None, _NO_RECORD,
+    args = (*hit[4:8], None, None,
             Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), batch.steps,
             _noise_flag(hit[7]))
     entry = hit[8]
-    if entry is None:
-        entry = entry_point(_run, args)
-        _ENTRIES[key] = (*hit[:8], entry)
-    sums, simulated, rejected = interruptible(entry, *args)
-    return sums, simulated, rejected, reads, None
+    if entry is None or (plain and hit[9] is None):
+        entry = entry_point(_run, args) if entry is None else entry
+        _ENTRIES[key] = (*hit[:8], entry, args if plain else hit[9])
+    return (*interruptible(entry, *args), reads)
 
 
 def _call(
@@ -295,7 +304,8 @@ def _call(
     n, T, N = batch.n, batch.steps, kn.n
     d = batch.draws
     if d is None and not record and step_reads is None:
-        return _fast_call(kn, batch, coupling, world, track, bound, trials, known_lb)
+        sums, simulated, rejected, errors, reads = _fast_call(kn, batch, coupling, world, track, bound, trials, known_lb)
+        return sums, simulated, rejected, reads, None, errors
     if d is not None and (d.order.size and d.order.shape[2] != N or d.flips.size and d.scheme.per_node and d.flips.shape[2] != N):
         raise ParameterError(f"The batch's update draws are for {d.order.shape[2] or d.flips.shape[2]} nodes; the network has {N}.")
     if record or step_reads is not None:
@@ -309,12 +319,12 @@ def _call(
     reads = np.zeros((n, *kn.tables.shape), dtype=np.bool_) if track else _NO_READS
     sel = _selection(n, trials)
     P, W = _records(world, coupling)
-    sums, simulated, rejected = interruptible(
+    sums, simulated, rejected, errors = interruptible(
         _run, pr.net_arrays(kn), W, pr.trial_arrays(batch), P, None if d is None else draws_record(d), rec,
         Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), T,
         _noise_flag(P),
     )
-    return sums, simulated, rejected, reads, out
+    return sums, simulated, rejected, reads, out, errors
 
 
 def errors_of(sums: np.ndarray, coef: np.ndarray) -> np.ndarray:
@@ -343,8 +353,8 @@ def simulate(
     task = task or TaskConfig()
     batch = specs if isinstance(specs, TrialBatch) else batch_of(specs, task.steps, world, task.alpha, net.n, update=update)
     kn = kernel_network(net, coupling)
-    sums, _, _, _, rec = _call(kn, batch, coupling, world, record=True, track=False, bound=None)
-    errors = errors_of(sums, batch.coef)
+    sums, _, _, _, rec, errors = _call(kn, batch, coupling, world, record=True, track=False, bound=None)
+    errors = errors if errors.size == batch.n else errors_from_sums(sums, batch.coef)
     r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final = rec
     return Trace(r_states, np.ascontiguousarray(r_pose[..., :3]), r_sector, r_sound, r_left, r_right, r_score, np.ascontiguousarray(r_final[:, :3]), errors)
 
@@ -381,10 +391,16 @@ def evaluate(
 
     A batch with update draws (``batch.draws``, see :mod:`sim.update`) is updated by :func:`sim.update_kernel.scheme_update`.
     """
-    sums, simulated, rejected, reads, _ = _call(
-        kn, batch, coupling, world, record=False, track=track_reads, bound=bound, trials=trials, known_lb=known_lb
-    )
-    errors = None if (rejected or trials is not None) else errors_of(sums, batch.coef)
+    if batch.draws is None:  # (what _call would do, without its checks)
+        sums, simulated, rejected, errors, reads = _fast_call(kn, batch, coupling, world, track_reads, bound, trials, known_lb)
+    else:
+        sums, simulated, rejected, reads, _, errors = _call(
+            kn, batch, coupling, world, record=False, track=track_reads, bound=bound, trials=trials, known_lb=known_lb
+        )
+    if rejected or trials is not None:
+        errors = None
+    elif errors.size != batch.n:  # (8 or more phases: numpy's pairwise sum, as errors_from_sums)
+        errors = errors_from_sums(sums, batch.coef)
     return Evaluation(errors, sums, reads if track_reads else None, bool(rejected), int(simulated))
 
 
