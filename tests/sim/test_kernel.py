@@ -339,6 +339,51 @@ def test_evaluate_keeps_no_batch_alive():
     assert all(e[1]() is not None for e in kernel._ENTRIES.values())
 
 
+def test_evaluate_sees_tables_edited_in_place_between_calls():
+    """A whole-batch evaluation keeps its arguments with its cached entry: the network's arrays are the same objects,
+    so an entry flipped in place between two calls is seen by the second (as the design loop relies on)."""
+    task = TaskConfig(steps=60, clap_range=(20, 40))
+    coupling, world = Coupling(), WorldConfig()
+    net = random_network(20, 3, rng=4)
+    batch = batch_of(make_trials(12, task, 20, 4), 60, world, 0.5, 20)
+    kn = kernel_network(net, coupling)
+    before = evaluate(kn, batch, coupling, world).errors
+    changed = 0
+    for i, r in [(int(i), r) for i in kn.free[:5] for r in (0, 3, 6)]:
+        kn.tables[i, r] ^= 1
+        got = evaluate(kn, batch, coupling, world).errors
+        copy = type(kn)(kn.regs.copy(), kn.k.copy(), kn.tables.copy(), kn.free.copy())  # a new object: a new entry
+        assert np.array_equal(got, evaluate(copy, batch, coupling, world).errors), (i, r)
+        kn.tables[i, r] ^= 1
+        changed += not np.array_equal(got, before)
+    assert changed > 0
+    assert np.array_equal(evaluate(kn, batch, coupling, world).errors, before)
+
+
+def test_the_cache_callbacks_survive_the_module_globals(monkeypatch):
+    """At interpreter exit a module's globals may be gone (None) before the last batches die: the weak references'
+    callbacks hold the cache's dict itself, so no 'Exception ignored' is printed then."""
+    import gc
+    import sys
+
+    from sim import kernel
+
+    task = TaskConfig(steps=20, clap_range=(5, 10))
+    coupling, world = Coupling(), WorldConfig()
+    kn = kernel_network(random_network(20, 3, rng=5), coupling)
+    batch = batch_of(make_trials(4, task, 20, 5), 20, world, 0.5, 20)
+    evaluate(kn, batch, coupling, world)
+    entries = kernel._ENTRIES
+    assert any(e[1]() is batch for e in entries.values())
+    raised = []
+    monkeypatch.setattr(sys, "unraisablehook", raised.append)
+    monkeypatch.setattr(kernel, "_ENTRIES", None)  # as at interpreter exit
+    del batch
+    gc.collect()
+    assert raised == []
+    assert all(e[1]() is not None for e in entries.values())  # and the batch's entry went from the dict
+
+
 @pytest.mark.parametrize("seed", range(0, 60, 5))
 def test_bound_rejects_only_when_the_mean_error_exceeds_it(seed):
     net, specs, coupling, world, task, batch, kn = prepared(seed)
