@@ -77,7 +77,7 @@ class Reference:
         blocks).  Lanes ``>= n`` are zero.
     score : ndarray of shape (T + 1,), uint64  (bit j of row t: trial j's score of step t)
     sums : ndarray of shape (n, P), int64  (phase score sums)
-    zcum : ndarray of shape (n, T + 1), float64  (per trial: sum of c_p over its zero scores in steps 1..t)
+    zcum : ndarray of shape (T + 1, n), float64  (``zcum[t, j]``: sum of c_p over trial j's zero scores in steps 1..t)
     phase : ndarray of shape (T + 1, n), int64  (trial j's phase at step t; network-independent, as the rest below)
     odd : ndarray of shape (T + 1,), uint64  (the trials in an odd phase at step t)
     sound : ndarray of shape (T + 1,), uint64  (the trials that hear a clap at step t)
@@ -102,6 +102,8 @@ class Reference:
     the network, masks and scratch arrays it was given, and :func:`sim.kernel.entry_point` for their types)."""
     entry_many: tuple | None = None
     """The same for :func:`resimulate_many`."""
+    entry_commit: tuple | None = None
+    """(key, records, entry points) of :func:`commit`'s two compiled calls, built on its first call."""
     flipw: np.ndarray | None = None
     """The batch's update flips as words (:func:`flip_words`), or None (the deterministic update)."""
     draws: tuple | None = None
@@ -202,26 +204,32 @@ def entry_read(ref: Reference, kn: KernelNetwork, node: int, row: int) -> bool:
 
 
 @numba.njit(cache=True, nogil=True)
-def _zero_cum(score, phase, coef, out):  # pragma: no cover - compiled
-    n = out.shape[0]
-    _zero_cum_from(score, phase, coef, out, _FULL if n == 64 else (np.uint64(1) << np.uint64(n)) - np.uint64(1), 1)
+def _zero_cum(score, phase, pchange, coef, out, first):  # pragma: no cover - compiled
+    """``out[t, j]`` for every trial j and the steps ``t >= first`` (``first >= 1``), on from ``out[first - 1, j]``: each
+    trial's sums in the order of its steps, so the trials a commit did not change come out as they were.
 
-
-@numba.njit(cache=True, nogil=True)
-def _zero_cum_from(score, phase, coef, out, lanes, first):  # pragma: no cover - compiled
-    """``out[j, t]`` for the ``lanes`` and the steps ``t >= first`` (``first >= 1``), on from ``out[j, first - 1]``: the same
-    sums, in the same order, as computed from step 1 (a commit changes only the steps of its active lanes)."""
+    (The trials are the inner loop, a SIMD loop on running sums and the coefficients of the trials' phases, these
+    changed at the phase changes ``pchange``; a zero score adds ``c_p * 1.0``, a one ``c_p * 0.0``: the same sums as
+    adding only at the zeros, since every partial sum is >= +0.)"""
     T1 = score.shape[0]
+    n = out.shape[1]
     one = np.uint64(1)
-    for j in range(out.shape[0]):
-        if not (lanes >> np.uint64(j)) & one:
-            continue
-        acc = 0.0 if first == 1 else out[j, first - 1]
-        out[j, 0] = 0.0
-        for t in range(first, T1):
-            if not (score[t] >> np.uint64(j)) & one:
-                acc += coef[j, phase[t, j]]
-            out[j, t] = acc
+    acc = np.zeros(n)
+    cf = np.zeros(n)
+    for j in range(n):
+        out[0, j] = 0.0
+        acc[j] = out[first - 1, j]
+        cf[j] = coef[j, phase[first, j]] if first < T1 else 0.0
+    for t in range(first, T1):
+        pc = pchange[t]
+        while pc:
+            j, bit = _lowest_lane(pc)
+            pc ^= bit
+            cf[j] = coef[j, phase[t, j]]
+        s = score[t]
+        for j in range(n):
+            acc[j] += cf[j] * np.float64(((s >> np.uint64(j)) & one) ^ one)
+            out[t, j] = acc[j]
 
 
 def _schedule(batch: TrialBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -329,8 +337,8 @@ def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, w
     score = np.zeros(T + 1, dtype=np.uint64)
     score[1:] = np.bitwise_or.reduce(r_score.astype(np.uint64).T * lanes, axis=1)
     phase, odd, sound, perturbed, pchange = _schedule(batch)
-    zcum = np.zeros((n, T + 1))
-    _zero_cum(score, phase, batch.coef, zcum)
+    zcum = np.zeros((T + 1, n))
+    _zero_cum(score, phase, pchange, batch.coef, zcum, 1)
     is_input = np.zeros(kn.n, dtype=np.bool_)
     is_input[list(coupling.input_nodes)] = True
     records = (is_input, pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world))
@@ -464,7 +472,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
     # lower bound of the sum of the candidate's errors: its zeros up to each lane's frontier (+ the lanes' lz)
     lb = 0.0
     for j in range(n):
-        lb += R.zcum[j, frontier[j]]
+        lb += R.zcum[frontier[j], j]
     if use_bound and lb > bound_total:
         return sums, affected, True, 0, first, 0
     dcnt = np.zeros(64, dtype=np.int64)
@@ -529,7 +537,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
                     active &= ~bit
                     # merged: on the stored trajectory until the block of its next read of the entry
                     back = _checkpoint(_next_read(reads, j, t, T), T)
-                    lb += R.zcum[j, back - 1] - R.zcum[j, t - 1]
+                    lb += R.zcum[back - 1, j] - R.zcum[t - 1, j]
                     est = np.inf  # (the bound is added up at this step's check)
             join = breads[q] & ~active
             if join != 0:
@@ -730,8 +738,14 @@ def commit(res: Resimulation, ref: Reference, scratch: tuple, batch: TrialBatch)
     if res.affected and not res.stored:
         raise ParameterError("commit needs the candidate's changed steps: resimulate it with store=True first.")
     if res.affected:
-        changed = _commit(res.first, res.last, _Scratch(*scratch), _ref_arrays(ref))
-        _zero_cum_from(ref.score, ref.phase, batch.coef, ref.zcum, changed, res.first)
+        key = id(scratch[0])
+        if ref.entry_commit is None or ref.entry_commit[0] != key:  # (the records and dispatch once, as for resimulate)
+            args = (_Scratch(*scratch), _ref_arrays(ref))
+            ref.entry_commit = (key, args, entry_point(_commit, (res.first, res.last, *args)),
+                                entry_point(_zero_cum, (ref.score, ref.phase, ref.pchange, batch.coef, ref.zcum, res.first)))
+        _, args, commit_entry, zero_entry = ref.entry_commit
+        commit_entry(int(res.first), int(res.last), *args)
+        zero_entry(ref.score, ref.phase, ref.pchange, batch.coef, ref.zcum, int(res.first))
     ref.sums[...] = res.sums
 
 
@@ -825,7 +839,7 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
                 last_read[c] = t
         affected[c] = aff
         for j in range(n):
-            lb[c] += R.zcum[j, frontier[j]]
+            lb[c] += R.zcum[frontier[j], j]
     sums = np.zeros((G, n, R.sums.shape[1]), dtype=np.int64)
     for c in range(G):
         sums[c] = R.sums
@@ -940,7 +954,7 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
                     active &= ~bit
                     back = _checkpoint(_next_read(reads, j, t, T), T)
                     tj = trial[j]
-                    lb[group[j]] += R.zcum[tj, back - 1] - R.zcum[tj, t - 1]
+                    lb[group[j]] += R.zcum[back - 1, tj] - R.zcum[t - 1, tj]
                     est[group[j]] = np.inf
             join = breads_q & ~active
             if join != 0:
@@ -1128,5 +1142,5 @@ def commit_many(res: Resimulation, index: int, ref: Reference, scratch: tuple, b
         raise ParameterError("commit_many needs the candidate's changed steps: a pass with store=True.")
     if res.affected:
         _commit_lanes(res.first, res.last, index * lane_stride(batch.n), _Scratch(*scratch), _ref_arrays(ref))
-        _zero_cum(ref.score, ref.phase, batch.coef, ref.zcum)
+        _zero_cum(ref.score, ref.phase, ref.pchange, batch.coef, ref.zcum, res.first)
     ref.sums[...] = res.sums

@@ -58,9 +58,9 @@ def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
     acc = np.zeros(tabs.shape, dtype=np.uint64)
     masks = pr.table_masks(tabs)
     k3 = pr.all_k3(kdeg, free)
-    pk = pr.pack3(regs, masks, free) if k3 else np.zeros((0, 11), dtype=np.int64)
     pv = pr.pack3v(regs, masks, free, N) if k3 else np.zeros((0, 8), dtype=np.uint64)  # (empty: update3)
     vec = pv.shape[0] > 0
+    pk = pr.pack3(regs, masks, free) if k3 and not vec else np.zeros((0, 11), dtype=np.int64)  # (update3's rows)
     nf = np.zeros(free.size, dtype=np.uint64)
     buf = np.zeros(1 << K, dtype=np.uint64)
     mt = np.zeros(1 << K, dtype=np.uint64)

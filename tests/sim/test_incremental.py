@@ -59,7 +59,7 @@ def test_resimulation_equals_full_evaluation(seed, world, task, k, update):
             kept = inc.relevant_nodes(kn, c) | np.isin(np.arange(kn.n), c.input_nodes)
             assert np.array_equal(fresh.words[:, kept], ref.words[:, kept]) and np.array_equal(fresh.pose, ref.pose)
             assert np.array_equal(fresh.score, ref.score) and np.array_equal(fresh.sums, ref.sums)
-            assert np.array_equal(fresh.zcum, ref.zcum)  # (recomputed only for the changed lanes and steps: the same sums)
+            assert np.array_equal(fresh.zcum, ref.zcum)  # (recomputed from the first changed step only: the same sums)
             assert (fresh.readw is None) == (update is None or "random" not in update and "count" not in update)
             assert fresh.readw is None or np.array_equal(fresh.readw[:, kept], ref.readw[:, kept])  # the per-step reads merged too
         else:
