@@ -47,8 +47,7 @@ from sim.update_kernel import draws_record, scheme_update
 @numba.njit(cache=True, nogil=True)
 def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
     # noisy: None for a noiseless world (numba then compiles a specialisation without the noise code: 2.5 % of a
-    # step, measured), else True; P.noisy says the same (_noise_flag).  rec: None records nothing (and its arrays
-    # are not passed: each array an entry unboxes costs about 0.2 us), else a Record
+    # step, measured), else True; P.noisy says the same (_noise_flag)
     regs, kdeg, tabs, free = net
     sel = opt.sel
     n = sel.size
@@ -141,7 +140,7 @@ def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
             words[W.sound] = snd
             for b in range(4):
                 words[W.light[b]] = lwords[b]
-            if rec is not None and rec.on:
+            if rec.on:
                 for j in range(m):
                     g = sel[c0 + j]
                     rec.pose[g, t - 1, 0] = xs[j]
@@ -177,7 +176,7 @@ def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
                     xs[j], ys[j], ths[j], cs[j], sn[j] = pr.drive(xs[j], ys[j], ths[j], cs[j], sn[j], vl, vr, P)
                     sc[j] = pr.score(before, pr.dist2(xs[j], ys[j], P.light_x, P.light_y), ph[j])
             else:
-                if rec is not None and rec.on:
+                if rec.on:
                     pr.lane_wheels(words[W.left], words[W.right], m, lw, rw)
                 pr.lane_moves(xs, ys, ths, cs, sn, words[W.left], words[W.right], m, P, par, sc)
             for j in range(pr.lanes(m)):  # (lanes >= m count too, harmlessly: a SIMD loop)
@@ -186,7 +185,7 @@ def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
                 for j in range(m):
                     if not sc[j]:
                         lb += cf[j]
-            if rec is not None and rec.on:
+            if rec.on:
                 for j in range(m):
                     g = sel[c0 + j]
                     sh = np.uint64(j)
@@ -204,17 +203,18 @@ def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
             sums[sel[c0 + j], ph[j]] += cnt[j]
         if opt.track:
             pr.flush_reads(acc, kdeg, free, sel, c0, m, opt.reads)
-        if rec is not None and rec.on:
+        if rec.on:
             pr.record_final(rec.final, sel, c0, m, xs, ys, ths, cs, sn)
     # the errors (sim.scoring.errors_from_sums bit for bit: errors_of), here rather than in a call of their own from Python
     errors = pr.errors_of_sums(sums, tr.coef) if tr.coef.shape[1] < 8 else np.empty(0)
     return sums, simulated, False, errors
 
 
-# What a call under an update scheme that records nothing passes (shared: the kernel never writes an empty array;
-# the deterministic update's evaluations pass None); building these and the world's and coupling's records on every
-# call was about 30 of the 72 us that `evaluate` spent in Python beside the simulation (docs/performance.md, seventh
-# session).
+# What a call that records nothing passes (shared: the kernel never writes an empty array); building these
+# and the world's and coupling's records on every call was about 30 of the 72 us that `evaluate` spent in
+# Python beside the simulation (docs/performance.md, seventh session).  (Passing None instead, whose 10 arrays
+# would not be unboxed, saves about 2 us a call but compiles a second specialisation of the kernel: tests/design/
+# test_specialisations.py.)
 _E3 = np.zeros((0, 0, 0), dtype=np.uint8)
 _E2 = np.zeros((0, 0), dtype=np.uint8)
 _NO_RECORD = Record(False, _E3, np.zeros((0, 0, 0)), _E2, _E2, _E2, _E2, _E2, np.zeros((0, 5)), np.zeros((0, 0, 0), dtype=np.uint64))
@@ -285,7 +285,7 @@ def _fast_call(kn, batch, coupling, world, track, bound, trials, known_lb):
     n = batch.n
     reads = np.zeros((n, *kn.tables.shape), dtype=np.bool_) if track else _NO_READS
     sel = _selection(n, trials)
-    args = (*hit[4:8], None, None,
+    args = (*hit[4:8], None, _NO_RECORD,
             Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n), batch.steps,
             _noise_flag(hit[7]))
     entry = hit[8]
