@@ -41,8 +41,10 @@ __all__ = ["Reference", "record_reference", "resimulate", "commit", "Resimulatio
 
 MAX_TRIALS = 64
 """At most one 64-bit word of trials."""
-SPARSE = 6
-"""With at most this many active lanes a step runs lane by lane; with more, every lane in SIMD loops (both exact)."""
+SPARSE = 3
+"""With at most this many active lanes a step runs lane by lane; with more, every lane in SIMD loops (both exact).
+(3 rather than 6 since the lanes join and merge in blocks: 1000 + 4000-iteration design runs, best of 4 and 5
+interleaved, 1.48 and 1.61 s against 1.58 and 1.72 s; docs/performance.md, ninth session.)"""
 BLOCK = 8
 """The steps of a block: a re-simulated lane joins and merges back only at a block's first step (``t = 1, 9, 17, ...``),
 and the reference keeps the poses of those steps alone.
