@@ -387,6 +387,19 @@ def _tally(dcnt, lz, cf, sc, stored, active, zeros, L):  # pragma: no cover - co
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
+def _keep_poses(pose, q, lanes, xs, ys, ths, cs, sn):  # pragma: no cover - compiled
+    """``pose[q, :, j]`` = the pose of lane j for the lanes set in ``lanes`` (a pass that keeps its changed steps)."""
+    while lanes:
+        j, bit = _lowest_lane(lanes)
+        lanes ^= bit
+        pose[q, 0, j] = xs[j]
+        pose[q, 1, j] = ys[j]
+        pose[q, 2, j] = ths[j]
+        pose[q, 3, j] = cs[j]
+        pose[q, 4, j] = sn[j]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
 def _bound_of(lb, lz, o, n):  # pragma: no cover - compiled
     """``lb`` plus the zeros of the lanes ``o .. o + n - 1`` (in lane order)."""
     acc = lb
@@ -558,15 +571,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
             sparse = pr.popcount(active) <= SPARSE  # (the active lanes change only here)
             if store and active != 0:
                 if sparse:
-                    a = active
-                    while a:
-                        j, bit = _lowest_lane(a)
-                        a ^= bit
-                        S.pose[q, 0, j] = xs[j]
-                        S.pose[q, 1, j] = ys[j]
-                        S.pose[q, 2, j] = ths[j]
-                        S.pose[q, 3, j] = cs[j]
-                        S.pose[q, 4, j] = sn[j]
+                    _keep_poses(S.pose, q, active, xs, ys, ths, cs, sn)
                 else:
                     for j in range(L):
                         S.pose[q, 0, j] = xs[j]
@@ -982,15 +987,8 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
                     hi = max(hi, c * s + n)
             lo &= ~15  # the SIMD loops cover lanes lo .. hi - 1: the candidates with active lanes (multiples of 16)
             hi = min(64, (hi + 15) & ~15)
-            a = active if store else np.uint64(0)
-            while a:
-                j, bit = _lowest_lane(a)
-                a ^= bit
-                S.pose[q, 0, j] = xs[j]
-                S.pose[q, 1, j] = ys[j]
-                S.pose[q, 2, j] = ths[j]
-                S.pose[q, 3, j] = cs[j]
-                S.pose[q, 4, j] = sn[j]
+            if store:
+                _keep_poses(S.pose, q, active, xs, ys, ths, cs, sn)
         if active == 0:
             if t > later:
                 break
