@@ -7,16 +7,18 @@ free-node state and a bit-identical pose at the start of a step), it again behav
 one until the next step at which the stored trajectory reads the entry.
 
 :class:`Reference` stores the current network's trajectories on a batch of at most 64 trials, bit-
-sliced like :mod:`sim.kernel` (trial ``j`` is bit ``j`` of every word, the poses as structure of arrays).  :func:`resimulate` runs the
-trials in lock-step, each *lane* (trial) active only between a read of the changed entry and its merge
-back, and adds the stored scores for every other step.  The lower bound of the mean error used for
-early rejection is the same as in :func:`sim.kernel.evaluate`: the weighted count of zero scores so
-far (stored for inactive steps, simulated for active ones).  The phase score sums it returns are
-exactly those of a full simulation (tests check it against :func:`sim.kernel.evaluate`).
+sliced like :mod:`sim.kernel` (trial ``j`` is bit ``j`` of every word, the poses as structure of arrays, kept at the
+first step of each block of :data:`BLOCK` steps).  :func:`resimulate` runs the trials in lock-step, each *lane* (trial)
+active from the block of a read of the changed entry until it merges back at a block's first step, and adds the
+stored scores for every other step.  The lower bound of the mean error used for early rejection is that of
+:func:`sim.kernel.evaluate`: the weighted count of zero scores so far (stored for inactive steps, simulated for active
+ones).  The phase score sums it returns are exactly those of a full simulation (tests check it against
+:func:`sim.kernel.evaluate`).
 
 Every step computes the physics of all lanes with the SIMD lane loops of :mod:`sim.primitives` (the
-lanes not active are computed and ignored: cheaper than picking them out), and keeps per lane only
-what is not a word operation: the merge, the pose of a lane that joins, a changed score.
+lanes not active are computed and ignored: cheaper than picking them out), and the score changes and zeros of
+every lane in SIMD loops too (:func:`_tally`); per lane it handles only the merge, the pose of a lane that joins
+and a phase change.
 """
 
 from __future__ import annotations
