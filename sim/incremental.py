@@ -83,7 +83,6 @@ class Reference:
     sums : ndarray of shape (n, P), int64  (phase score sums)
     zcum : ndarray of shape (T + 1, n), float64  (``zcum[t, j]``: sum of c_p over trial j's zero scores in steps 1..t)
     phase : ndarray of shape (T + 1, n), int64  (trial j's phase at step t; network-independent, as the rest below)
-    odd : ndarray of shape (T + 1,), uint64  (the trials in an odd phase at step t)
     sound : ndarray of shape (T + 1,), uint64  (the trials that hear a clap at step t)
     perturbed : ndarray of shape (T + 1,), uint64  (the trials turned at step t)
     pchange : ndarray of shape (T + 1,), uint64  (the trials whose phase at step t differs from that at step t - 1)
@@ -95,7 +94,6 @@ class Reference:
     sums: np.ndarray
     zcum: np.ndarray
     phase: np.ndarray
-    odd: np.ndarray
     sound: np.ndarray
     perturbed: np.ndarray
     pchange: np.ndarray
@@ -120,7 +118,7 @@ class Reference:
     whether a re-simulated trial is back on the stored one."""
 
 
-_RefArrays = namedtuple("_RefArrays", ["words", "pose", "score", "sums", "zcum", "phase", "odd", "sound", "perturbed", "pchange",
+_RefArrays = namedtuple("_RefArrays", ["words", "pose", "score", "sums", "zcum", "phase", "sound", "perturbed", "pchange",
                                        "readw", "relevant"])
 _Scratch = namedtuple("_Scratch", ["words", "pose", "score", "active", "readw"])
 _EMPTY_READS = np.zeros((0, 0, 0), dtype=np.uint64)
@@ -237,7 +235,7 @@ def _zero_cum(score, phase, pchange, coef, out, first):  # pragma: no cover - co
 
 
 def _schedule(batch: TrialBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The network-independent per-step facts of the batch: (phase, odd, sound, perturbed, pchange)."""
+    """The network-independent per-step facts of the batch: (phase, sound, perturbed, pchange)."""
     n, T = batch.n, batch.steps
     t = np.arange(T + 1)
     phase = np.zeros((T + 1, n), dtype=np.int64)
@@ -251,7 +249,7 @@ def _schedule(batch: TrialBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     perturbed = batch.perturb_step[None, :] == t[:, None]
     change = np.zeros((T + 1, n), dtype=bool)
     change[1:] = phase[1:] != phase[:-1]
-    return phase, word(phase % 2 == 1), word(sound), word(perturbed), word(change)
+    return phase, word(sound), word(perturbed), word(change)
 
 
 def supports(batch: TrialBatch) -> bool:
@@ -340,14 +338,14 @@ def record_reference(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, w
     pose[:, :, :n] = r_pose[:, ::BLOCK].transpose(1, 2, 0)
     score = np.zeros(T + 1, dtype=np.uint64)
     score[1:] = np.bitwise_or.reduce(r_score.astype(np.uint64).T * lanes, axis=1)
-    phase, odd, sound, perturbed, pchange = _schedule(batch)
+    phase, sound, perturbed, pchange = _schedule(batch)
     zcum = np.zeros((T + 1, n))
     _zero_cum(score, phase, pchange, batch.coef, zcum, 1)
     is_input = np.zeros(kn.n, dtype=np.bool_)
     is_input[list(coupling.input_nodes)] = True
     records = (is_input, pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world))
     reach = relevant_nodes(kn, coupling)
-    return Reference(words, pose, score, sums, zcum, phase, odd, sound, perturbed, pchange, records, flipw=flip_words(batch, N),
+    return Reference(words, pose, score, sums, zcum, phase, sound, perturbed, pchange, records, flipw=flip_words(batch, N),
                      draws=draws_record(batch.draws) if asynchronous else None, readw=readw,
                      relevant=np.array([i for i in kn.free if reach[i]], dtype=np.int64))
 
@@ -386,6 +384,20 @@ def _tally(dcnt, lz, cf, sc, stored, active, zeros, L):  # pragma: no cover - co
         sh = np.uint64(j)
         dcnt[j] += (np.int64(sc[j]) - np.int64((stored >> sh) & one)) * np.int64((active >> sh) & one)
         lz[j] += cf[j] * np.float64((zeros >> sh) & one)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _join_poses(pose, q, lanes, trial, xs, ys, ths, cs, sn):  # pragma: no cover - compiled
+    """Lane j's pose = the stored pose of its trial ``trial[j]`` at block q, for the lanes set in ``lanes`` (they join)."""
+    while lanes:
+        j, bit = _lowest_lane(lanes)
+        lanes ^= bit
+        tj = trial[j]
+        xs[j] = pose[q, 0, tj]
+        ys[j] = pose[q, 1, tj]
+        ths[j] = pose[q, 2, tj]
+        cs[j] = pose[q, 3, tj]
+        sn[j] = pose[q, 4, tj]
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -560,15 +572,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, R, S, use_bound, bou
             if join != 0:
                 for i in range(N):
                     words[i] = (words[i] & ~join) | (R.words[t - 1, i] & join)
-                a = join
-                while a:
-                    j, bit = _lowest_lane(a)
-                    a ^= bit
-                    xs[j] = R.pose[q, 0, j]
-                    ys[j] = R.pose[q, 1, j]
-                    ths[j] = R.pose[q, 2, j]
-                    cs[j] = R.pose[q, 3, j]
-                    sn[j] = R.pose[q, 4, j]
+                _join_poses(R.pose, q, join, sel, xs, ys, ths, cs, sn)
                 active |= join
             sparse = pr.popcount(active) <= SPARSE  # (the active lanes change only here)
             if store and active != 0:
@@ -703,7 +707,7 @@ def _commit(first, last, S, R):  # pragma: no cover - compiled
 
 
 def _ref_arrays(ref: Reference) -> _RefArrays:
-    return _RefArrays(ref.words, ref.pose, ref.score, ref.sums, ref.zcum, ref.phase, ref.odd, ref.sound, ref.perturbed, ref.pchange,
+    return _RefArrays(ref.words, ref.pose, ref.score, ref.sums, ref.zcum, ref.phase, ref.sound, ref.perturbed, ref.pchange,
                       _EMPTY_READS if ref.readw is None else ref.readw, ref.relevant)
 
 
@@ -969,16 +973,7 @@ def _resim_many(cands, net, is_input, W, tr, P, R, S, use_bound, bound_total, st
             if join != 0:
                 for i in range(N):
                     words[i] = (words[i] & ~join) | (_spread(R.words[t - 1, i], s, G) & join)
-                a = join
-                while a:
-                    j, bit = _lowest_lane(a)
-                    a ^= bit
-                    tj = trial[j]
-                    xs[j] = R.pose[q, 0, tj]
-                    ys[j] = R.pose[q, 1, tj]
-                    ths[j] = R.pose[q, 2, tj]
-                    cs[j] = R.pose[q, 3, tj]
-                    sn[j] = R.pose[q, 4, tj]
+                _join_poses(R.pose, q, join, trial, xs, ys, ths, cs, sn)
                 active |= join
             sparse = pr.popcount(active) <= SPARSE
             lo = 64

@@ -327,6 +327,11 @@ def _call(
     return sums, simulated, rejected, reads, out, errors
 
 
+def _complete(errors: np.ndarray, sums: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """The errors the compiled call summed, or (8 or more phases: it sums none) :func:`errors_of` of its sums."""
+    return errors if errors.size == sums.shape[0] else errors_of(sums, coef)
+
+
 def errors_of(sums: np.ndarray, coef: np.ndarray) -> np.ndarray:
     """:func:`sim.scoring.errors_from_sums`, bit for bit; compiled (:func:`sim.primitives.errors_of_sums`) for fewer than 8 phases."""
     if 0 < coef.shape[1] < 8 and sums.shape == coef.shape and sums.dtype == np.int64 and coef.dtype == np.float64:
@@ -354,7 +359,7 @@ def simulate(
     batch = specs if isinstance(specs, TrialBatch) else batch_of(specs, task.steps, world, task.alpha, net.n, update=update)
     kn = kernel_network(net, coupling)
     sums, _, _, _, rec, errors = _call(kn, batch, coupling, world, record=True, track=False, bound=None)
-    errors = errors if errors.size == batch.n else errors_from_sums(sums, batch.coef)
+    errors = _complete(errors, sums, batch.coef)
     r_states, r_pose, r_sector, r_sound, r_left, r_right, r_score, r_final = rec
     return Trace(r_states, np.ascontiguousarray(r_pose[..., :3]), r_sector, r_sound, r_left, r_right, r_score, np.ascontiguousarray(r_final[:, :3]), errors)
 
@@ -397,10 +402,7 @@ def evaluate(
         sums, simulated, rejected, reads, _, errors = _call(
             kn, batch, coupling, world, record=False, track=track_reads, bound=bound, trials=trials, known_lb=known_lb
         )
-    if rejected or trials is not None:
-        errors = None
-    elif errors.size != batch.n:  # (8 or more phases: numpy's pairwise sum, as errors_from_sums)
-        errors = errors_from_sums(sums, batch.coef)
+    errors = None if (rejected or trials is not None) else _complete(errors, sums, batch.coef)
     return Evaluation(errors, sums, reads if track_reads else None, bool(rejected), int(simulated))
 
 
