@@ -83,6 +83,7 @@ def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
     rw = np.zeros(64, dtype=np.uint8)
     sc = np.zeros(64, dtype=np.bool_)
     one = np.uint64(1)
+    evw = np.zeros(T + 2, dtype=np.uint64)  # the lanes with an event at each step (pr.event_words)
     lb = opt.lb_start
     simulated = 0
     for c0 in range(0, n, 64):
@@ -106,31 +107,29 @@ def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
             cf[j] = tr.coef[g, 0]
         if opt.track:
             acc[:, :] = 0
-        next_event = 1
+        pr.event_words(tr, sel, c0, m, T, evw)
         for t in range(1, T + 1):
-            # 0. the steps at which some lane is perturbed, hears the clap or changes phase (scalar)
+            # 0. the lanes perturbed, hearing the clap or changing phase at this step (pr.event_words), one at a time:
+            # a scan of every lane at each of the ~80 steps where any had an event was a quarter of a 1000-step call
             snd = np.uint64(0)
-            if t >= next_event:
-                next_event = T + 1
-                for j in range(m):
-                    g = sel[c0 + j]
-                    if tr.perturb_step[g] == t:
-                        ths[j] = pr.turn(ths[j], tr.perturb_angle[g])
-                        cs[j], sn[j] = pr.heading(ths[j])
-                    p, clap = pr.advance_phase(ph[j], tr.claps, g, tr.n_claps[g], t)
-                    if p != ph[j]:
-                        sums[g, ph[j]] += cnt[j]
-                        cnt[j] = 0
-                        ph[j] = p
-                        par[j] = p & 1
-                        cf[j] = tr.coef[g, p]
-                    if clap:
-                        snd |= one << np.uint64(j)
-                    e = tr.perturb_step[g] if tr.perturb_step[g] > t else T + 1
-                    if p < tr.n_claps[g]:
-                        cl = tr.claps[g, p]
-                        e = min(e, cl if cl > t else t + 1)
-                    next_event = min(next_event, e)
+            ew = evw[t]
+            while ew != 0:
+                low = ew & (~ew + one)
+                ew ^= low
+                j = pr.popcount(low - one)
+                g = sel[c0 + j]
+                if tr.perturb_step[g] == t:
+                    ths[j] = pr.turn(ths[j], tr.perturb_angle[g])
+                    cs[j], sn[j] = pr.heading(ths[j])
+                p, clap = pr.advance_phase(ph[j], tr.claps, g, tr.n_claps[g], t)
+                if p != ph[j]:
+                    sums[g, ph[j]] += cnt[j]
+                    cnt[j] = 0
+                    ph[j] = p
+                    par[j] = p & 1
+                    cf[j] = tr.coef[g, p]
+                if clap:
+                    snd |= low
             # 1. sensors at the current pose (after this step's perturbation) -> clamp the inputs
             pr.lane_sectors(xs, ys, cs, sn, m, P, secs)
             if noisy is not None:

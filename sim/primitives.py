@@ -7,7 +7,7 @@ the obstacle task's kernel (:mod:`sim.tasks.obstacles_kernel`):
 * the physics of :mod:`sim.world` (the very functions the reference runner calls, compiled here);
 * :func:`drive` (one move, the pivot constants looked up or computed), :func:`sense_light` (the light
   sector, with the sensor noise), :func:`advance_phase` (the clap phase and the sound bit),
-  :func:`score` (the paper's score rule);
+  :func:`event_words` (the steps at which a trial's events happen), :func:`score` (the paper's score rule);
 * the bit-sliced synchronous :func:`update` (one node: :func:`tree3`, :func:`node_value`), its form for
   networks of in-degree 3 (:func:`pack3`, :func:`update3`), the same in AVX-512 vectors for up to 16 free
   nodes among 24 (:func:`pack3v`, :func:`update3v`: :mod:`sim.simd_update`) and the read
@@ -39,7 +39,7 @@ from sim.simd_update import pack as pack3v, update as update3v  # noqa: E402 (th
 
 __all__ = [
     "FULL", "Physics", "Wiring", "Trials", "Net", "physics", "wiring", "trial_arrays", "net_arrays", "pivot_table",
-    "drive", "sense_light", "advance_phase", "score", "tree3", "node_value", "all_k3", "update", "pack3", "update3",
+    "drive", "sense_light", "advance_phase", "event_words", "score", "tree3", "node_value", "all_k3", "update", "pack3", "update3",
     "pack3v", "update3v",
     "track_node", "track_reads", "flush_reads",
     "lanes", "lane_sectors", "code_values", "light_words", "lane_bits", "lane_word", "popcount", "lane_wheels", "lane_moves",
@@ -130,6 +130,34 @@ def advance_phase(ph, claps, g, nclaps, t):  # pragma: no cover - compiled
     while ph < nclaps and claps[g, ph] < t:
         ph += 1
     return ph, ph < nclaps and claps[g, ph] == t
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def event_words(tr, sel, c0, m, T, out):  # pragma: no cover - compiled
+    """``out[t]`` (``t = 1..T``) = the lanes ``j < m`` (trial ``sel[c0 + j]`` of the :class:`Trials` ``tr``) that may
+    have an event at step ``t``: every lane at step 1, and each trial's perturbation step, clap steps and the steps
+    after its claps.  ``out``: uint64 of length ``T + 2``.
+
+    A trial's phase (:func:`advance_phase`) can change only at step 1 or the step after one of its claps, it hears a
+    clap only at a clap step, and it is turned only at its perturbation step, whatever the order of its claps: a
+    kernel that runs the per-trial event code at these lanes and steps only does what running it for every lane
+    at every step does.
+    """
+    one = np.uint64(1)
+    out[:] = 0
+    out[1] = FULL if m == 64 else (one << np.uint64(m)) - one
+    for j in range(m):
+        g = sel[c0 + j]
+        bit = one << np.uint64(j)
+        ps = tr.perturb_step[g]
+        if 1 <= ps <= T:
+            out[ps] |= bit
+        for p in range(tr.n_claps[g]):
+            cl = tr.claps[g, p]
+            if 1 <= cl <= T:
+                out[cl] |= bit
+            if 0 <= cl < T:
+                out[cl + 1] |= bit
 
 
 @numba.njit(cache=True, nogil=True, inline="always")

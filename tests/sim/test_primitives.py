@@ -16,7 +16,7 @@ from sim.kernel import simulate
 from sim.network import random_network
 from sim.reference import run_reference
 from sim.task import TaskConfig
-from sim.trials import make_trials
+from sim.trials import TrialSpec, batch_of, make_trials
 from sim.world import WorldConfig
 
 
@@ -45,6 +45,11 @@ def _updates(words, regs, kdeg, masks, free):
 @numba.njit
 def _words(secs, m, cv, out):
     pr.light_words(secs, m, cv, out)
+
+
+@numba.njit
+def _events(tr, sel, c0, m, T, out):
+    pr.event_words(tr, sel, c0, m, T, out)
 
 
 @numba.njit
@@ -136,6 +141,43 @@ def test_lane_bits_word_and_popcount_round_trip():
             mask = (1 << m) - 1
             assert int(back) == int(word) & mask and count == bin(int(word)).count("1")
             assert [int(b) for b in out[:m]] == [(int(word) >> j) & 1 for j in range(m)]
+
+
+@pytest.mark.parametrize("n_trials,steps", [(1, 1), (5, 2), (30, 40), (70, 40)])
+def test_event_words_hold_every_step_at_which_a_trial_changes(n_trials, steps):
+    """Every (step, lane) at which the per-trial event code does something, found by running it for every lane at
+    every step, is in the words -- and the words hold exactly step 1, the perturbation, clap and after-clap steps."""
+    task = TaskConfig(steps=steps, n_claps=3 if steps > 10 else 1, clap_range=(1, 5) if steps > 10 else (1, steps))
+    specs = list(make_trials(n_trials, task, 7, n_trials))
+    specs[0] = TrialSpec(x=0.5, y=0.5, heading=0.0, state0=(0,) * 7, claps=(1, steps) if steps > 1 else (1,), perturb_step=steps)
+    batch = batch_of(specs, steps, WorldConfig())
+    tr = pr.trial_arrays(batch)
+    sel = np.arange(n_trials, dtype=np.int64)[::-1].copy()  # a selection that is not the identity
+    for c0 in range(0, n_trials, 64):
+        m = min(64, n_trials - c0)
+        out = np.full(steps + 2, 12345, dtype=np.uint64)  # (overwritten, step 0 and T + 1 included)
+        _events(tr, sel, c0, m, steps, out)
+        assert int(out[0]) == 0 and int(out[steps + 1]) == 0
+        assert int(out[1]) == (1 << m) - 1
+        for j in range(m):
+            g = sel[c0 + j]
+            expect = {1} | {int(batch.perturb_step[g])} - {0} | {int(c) for c in batch.claps[g, : batch.n_claps[g]]}
+            expect |= {int(c) + 1 for c in batch.claps[g, : batch.n_claps[g]] if c < steps}
+            marked = {t for t in range(steps + 2) if (int(out[t]) >> j) & 1}
+            assert marked == expect
+            ph = 0
+            for t in range(1, steps + 1):  # the event code at every step: it acts only at marked steps
+                p, clap = _advance_phase(ph, batch, g, t)
+                if p != ph or clap or batch.perturb_step[g] == t:
+                    assert t in marked, (j, t)
+                ph = p
+
+
+def _advance_phase(ph, batch, g, t):
+    """:func:`sim.primitives.advance_phase` in Python (its compiled form is inlined in the kernels)."""
+    while ph < batch.n_claps[g] and batch.claps[g, ph] < t:
+        ph += 1
+    return ph, bool(ph < batch.n_claps[g] and batch.claps[g, ph] == t)
 
 
 @pytest.mark.parametrize("n_trials", [1, 15, 16, 17, 31, 33, 48])
