@@ -5,11 +5,13 @@ measured in the same run does not.  Three rows (issue 14):
 
 * **kernel / plain loop**: robot-steps per second of :func:`sim.kernel.evaluate` over those of the
   plain loop, on the same network and the same 30 trials;
-* **design run / plain full evaluation**: a design run of the given length, against evaluating every
-  candidate (and each phase's starting network) in full with the plain loop -- that cost is the plain
-  loop's measured time per evaluation of each phase's training batch times the number of evaluations,
-  not 25,000 evaluations actually run;
-* **campaign efficiency**: a small campaign's wall time over (sum of its runs' own whole times / workers).
+* **design run / plain full evaluation**: a design run of the given length (best of a few, alternated with the
+  plain loop's timings), against evaluating every candidate (and each phase's starting network) in full with
+  the plain loop -- that cost is the plain loop's measured time per evaluation of each phase's training batch
+  times the number of evaluations, not 25,000 evaluations actually run;
+* **campaign efficiency**: a campaign's wall time over (sum of its runs' own whole times / workers): at the ``full``
+  size the target's 30 paper-length runs, at the smaller sizes a small campaign (whose ratio is then mostly the
+  campaign's fixed costs).
 
 The first two rows time one thread's CPU time (``time.thread_time``), not the wall clock: on a shared
 machine a process waits for a core for a varying share of the wall time, and only its CPU time says
@@ -62,7 +64,14 @@ def bench_plain(*, trials: int = 30, steps: int = 1000, repeat: int = 5, seeds=(
 
 
 def bench_design_vs_plain(iterations: tuple[int, int] = (5000, 20000), *, seed: int = 1, repeat: int = 3) -> dict:
-    """A design run of the paper's schedule with ``iterations``, against every candidate evaluated in full by the plain loop."""
+    """A design run of the paper's schedule with ``iterations``, against every candidate evaluated in full by the plain loop.
+
+    The design run is repeated ``repeat`` times, each between two timings of the plain loop, and each side is the
+    best of its timings (as :func:`bench_plain` alternates its two sides): on a machine that changes speed from one
+    minute to the next, a single design run against the plain loop's best time measured the machine's moment as
+    much as the code (one bench run gave 19.7 x with the plain loop timed in the fast mode and the design run in a
+    slow one, where the runs on either side gave 28 x).
+    """
     from design.config import DesignConfig, paper_schedule
     from design.descent import initial_network, run_descent
     from design.objective import make_sets
@@ -78,17 +87,19 @@ def bench_design_vs_plain(iterations: tuple[int, int] = (5000, 20000), *, seed: 
         plain_errors(net, batches[-1], cfg.coupling, cfg.world)
 
     def plain_costs():
-        return [_best(lambda: plain_errors(net, b, cfg.coupling, cfg.world), repeat) for b in batches]
+        return [_best(lambda: plain_errors(net, b, cfg.coupling, cfg.world), 3) for b in batches]
 
-    before = plain_costs()
-    t = time.thread_time()
-    res = run_descent(cfg, seed)
-    secs = time.thread_time() - t
-    # the plain loop's time per evaluation of each phase's batch: the best of runs before and after the design run
-    per_eval = [min(a, b) for a, b in zip(before, plain_costs())]
+    # the plain loop's time per evaluation of each phase's batch: the best of its timings around the design runs
+    per_eval = plain_costs()
+    secs = np.inf
+    for _ in range(max(1, repeat)):
+        t = time.thread_time()
+        res = run_descent(cfg, seed)
+        secs = min(secs, time.thread_time() - t)
+        per_eval = [min(a, b) for a, b in zip(per_eval, plain_costs())]
     plain = sum(one * (phase.iterations + 1) for one, phase in zip(per_eval, cfg.schedule))  # + each phase's start
     return {
-        "iterations": sum(iterations), "design_seconds": secs, "plain_full_seconds": plain,
+        "iterations": sum(iterations), "design_seconds": secs, "design_runs": max(1, repeat), "plain_full_seconds": plain,
         "plain_seconds_per_evaluation": per_eval, "design_over_plain_full": plain / secs,
         "saved_fraction": res.saved_fraction, "final_error": float(res.error),
     }
@@ -115,19 +126,23 @@ def bench_campaign_efficiency(*, runs: int = 6, iterations: tuple[int, int] = (5
 def bench_yardstick(size: str = "full", echo=print) -> dict:
     """The three rows at ``size`` (``full``: the targets' sizes; ``quick``; ``tiny``: the tests'), printed with ``echo``."""
     S = {
-        "full": dict(trials=30, steps=1000, repeat=5, design=(5000, 20000), campaign=dict(runs=6, iterations=(500, 2000))),
+        # the campaign row at its target's size (30 paper-length runs, about 2 minutes on 2 cores): a small campaign of
+        # runs of a second or two each is mostly the fixed costs (the cluster's start, each worker's first kernel
+        # load, the tables and Figure 4: about 7 s), which a real campaign spreads over its runs
+        "full": dict(trials=30, steps=1000, repeat=5, design=(5000, 20000), campaign=dict(runs=30, iterations=(5000, 20000))),
         "quick": dict(trials=30, steps=200, repeat=2, design=(500, 2000), campaign=dict(runs=4, iterations=(100, 200))),
         "tiny": dict(trials=4, steps=40, repeat=1, design=(10, 20), campaign=None),
     }[size]
     out = {}
     p = out["plain"] = bench_plain(trials=S["trials"], steps=S["steps"], repeat=S["repeat"])
     echo(f"  plain compiled loop {p['plain_steps_per_s'] / 1e6:9.2f} M robot-steps/s; kernel {p['kernel_steps_per_s'] / 1e6:.2f} M"
-         f" = {p['kernel_over_plain']:.1f} x the plain loop")
+         f" = {p['kernel_over_plain']:.1f} x the plain loop" + ("   (target >= 24 x)" if size == "full" else ""))
     d = out["design_vs_plain"] = bench_design_vs_plain(S["design"], repeat=S["repeat"])
     echo(f"  design run ({d['iterations']} it.) {d['design_seconds']:.1f} s vs every candidate in full with the plain loop "
-         f"{d['plain_full_seconds']:.0f} s = {d['design_over_plain_full']:.1f} x faster")
+         f"{d['plain_full_seconds']:.0f} s = {d['design_over_plain_full']:.1f} x faster" + ("   (target >= 25 x)" if size == "full" else ""))
     if S["campaign"]:
         cm = out["campaign"] = bench_campaign_efficiency(**S["campaign"])
         echo(f"  campaign of {cm['runs']} runs ({cm['iterations']} it.) on {cm['workers']} workers: wall {cm['wall_seconds']:.1f} s"
-             f" = {cm['wall_over_ideal']:.2f} x (sum of run times {cm['sum_run_seconds']:.1f} s / workers)")
+             f" = {cm['wall_over_ideal']:.2f} x (sum of run times {cm['sum_run_seconds']:.1f} s / workers)"
+             + ("   (target <= 1.1 x)" if size == "full" else ""))
     return out
