@@ -72,15 +72,60 @@ def _has_parts(config: DesignConfig) -> bool:
     return config.task == "clap-light"
 
 
-def _parts(net, specs, config: DesignConfig) -> dict[str, np.ndarray]:
-    """Error (and, for the paper's task, both parts) of every trial; the parts are NaN for other tasks."""
+def _parts(net, specs, config: DesignConfig, cache: dict | None = None) -> dict[str, np.ndarray]:
+    """Error (and, for the paper's task, both parts) of every trial; the parts are NaN for other tasks.
+
+    ``cache`` (a dict, see :func:`run_campaign`) keeps the result under the network's wiring and tables, the trials
+    and the configuration: the same three always give the same parts, so a hit is what the simulation would give.
+    """
     from design.behaviour import fit_specs, trial_parts
     from design.objective import trial_errors
 
+    key = None
+    if cache is not None:
+        key = (net.regulators, tuple(np.asarray(t, dtype=np.uint8).tobytes() for t in net.tables), tuple(specs),
+               json_dumps(config.to_dict()))
+        hit = cache.get(key)
+        if hit is not None:
+            return hit
     if _has_parts(config):
-        return trial_parts(net, specs, task=config.test_task, coupling=config.coupling, world=config.world, update=config.update)
-    e = trial_errors(net, fit_specs(specs, net.n), task=config.task_def(), update=config.update)
-    return {"error": e, "photo": np.full(e.shape, np.nan), "anti": np.full(e.shape, np.nan)}
+        out = trial_parts(net, specs, task=config.test_task, coupling=config.coupling, world=config.world, update=config.update)
+    else:
+        e = trial_errors(net, fit_specs(specs, net.n), task=config.task_def(), update=config.update)
+        out = {"error": e, "photo": np.full(e.shape, np.nan), "anti": np.full(e.shape, np.nan)}
+    if cache is not None:
+        cache[key] = out
+    return out
+
+
+def _warm_parts(out: Path, run: int, cache: dict) -> None:
+    """What :func:`summarise` will simulate for the finished run ``run`` (its trials' parts, its starting network's
+    level on its sets, the hand-made controller's once), into ``cache``, while the other runs go on: the campaign's
+    serial tail was mostly these simulations (about 4 s of 30 runs) and the first imports of the tables' and the
+    figure's libraries.  Best effort: whatever fails here is computed (and reported) by :func:`summarise`."""
+    try:
+        if not cache:
+            import matplotlib  # noqa: F401  (the figure's and the summary's imports, once, off the tail)
+            import scipy.stats  # noqa: F401
+        from design.baselines import hand_made, task_hand_made
+        from design.objective import TrialSets
+        from sim.network_io import load_network
+
+        run_dir = out / "runs" / f"run_{run:03d}"
+        res = load_result(run_dir)
+        if res is None:
+            return
+        _run_parts(run_dir, res, cache)
+        config = DesignConfig.from_dict(res["config"])
+        sets = TrialSets.from_dict(json.loads((run_dir / "sets.json").read_text())[-1])
+        start = load_network(run_dir / "initial_network.json")
+        solver = hand_made(task_hand_made(config.task)[0], config.coupling)
+        for specs in (sets.train, sets.test):
+            if specs:
+                _parts(start, specs, config, cache)
+                _parts(solver, specs, config, cache)
+    except Exception as exc:  # (summarise does the same work again and reports what is wrong)
+        log.debug("warming the summary of run %d failed: %s", run, exc)
 
 
 def _set_stats(p: dict[str, np.ndarray]) -> dict:
@@ -261,9 +306,16 @@ def run_campaign(
     t0 = time.perf_counter()
     out, seeds, todo = prepare_campaign(config, out, runs=runs, seed=seed)
     jobs = [RunJob(out, i, seeds[i]) for i in todo]
-    failed = execute_runs(config, jobs, workers=workers, scheduler=scheduler, record=record, dashboard=dashboard,
-                          progress=(lambda job, res: progress(job.run, res)) if progress else None)
-    result = summarise(out, runs, {run: msg for (_, run), msg in failed.items()})
+    cache: dict = {}  # the summary's simulations, done as the runs finish (_warm_parts)
+
+    def finished(job, res):
+        if res is not None and (workers or scheduler):
+            _warm_parts(out, job.run, cache)
+        if progress:
+            progress(job.run, res)
+
+    failed = execute_runs(config, jobs, workers=workers, scheduler=scheduler, record=record, dashboard=dashboard, progress=finished)
+    result = summarise(out, runs, {run: msg for (_, run), msg in failed.items()}, cache=cache)
     result.reused = runs - len(todo)
     if todo:
         result.timing = campaign_timing(result.runs, todo, time.perf_counter() - t0, workers if not scheduler else None)
@@ -288,7 +340,7 @@ def campaign_timing(runs_df: pd.DataFrame, computed: Sequence[int], wall: float,
     }
 
 
-def _run_parts(run_dir: Path, res: dict) -> dict[str, dict[str, np.ndarray]]:
+def _run_parts(run_dir: Path, res: dict, cache: dict | None = None) -> dict[str, dict[str, np.ndarray]]:
     """Error and both parts of every training and test trial of a finished run, from its files.
 
     The final network (``network.json``), the trial sets (``sets.json``) and the configuration
@@ -303,7 +355,7 @@ def _run_parts(run_dir: Path, res: dict) -> dict[str, dict[str, np.ndarray]]:
     net = load_network(run_dir / "network.json")
     out = {}
     for which, specs, stored in (("train", sets.train, res["train_errors"]), ("test", sets.test, res["test_errors"])):
-        parts = _parts(net, specs, config)
+        parts = _parts(net, specs, config, cache)
         if not np.allclose(parts["error"], np.asarray(stored, dtype=np.float64), rtol=0, atol=1e-12):
             raise BNRoboticsError(f"The run in {str(run_dir)!r}: its {which} errors re-simulated from network.json and sets.json "
                                   "differ from those in result.json; the run's files do not belong together.")
@@ -319,7 +371,7 @@ RUN_COLUMNS = ["run", "seed", "train_mean", "train_median", "train_q1", "train_q
 the search, ``total_seconds``: the whole run on its worker (sets, search, tests, recordings, files)."""
 
 
-def campaign_tables(out: str | os.PathLike, runs: int) -> tuple[pd.DataFrame, pd.DataFrame]:
+def campaign_tables(out: str | os.PathLike, runs: int, cache: dict | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The per-run and per-trial tables of the finished runs in ``out``.
 
     ``trials`` has one row per run, set and trial with the error and its two parts (``photo``,
@@ -333,7 +385,7 @@ def campaign_tables(out: str | os.PathLike, runs: int) -> tuple[pd.DataFrame, pd
         res = load_result(run_dir)
         if res is None:
             continue
-        parts = _run_parts(run_dir, res)
+        parts = _run_parts(run_dir, res, cache)
         config = DesignConfig.from_dict(res["config"])
         tr, te = parts["train"]["error"], parts["test"]["error"]
         row = {"run": i, "seed": res["seed"], "train_mean": tr.mean()}
@@ -374,7 +426,7 @@ PAPER = {"success": (4, 30), "good": (3, 30)}
 """The paper's counts: 4/30 successful runs, 3/30 with median test error < 0.11."""
 
 
-def campaign_levels(out: str | os.PathLike, runs_df: pd.DataFrame) -> dict:
+def campaign_levels(out: str | os.PathLike, runs_df: pd.DataFrame, cache: dict | None = None) -> dict:
     """The baselines' levels on a campaign's own trials: the hand-made solver and the random networks.
 
     The solver is :func:`design.baselines.solver_network` for the campaign's coupling; the random
@@ -407,10 +459,10 @@ def campaign_levels(out: str | os.PathLike, runs_df: pd.DataFrame) -> dict:
         specs = getattr(sets, which)
         if not specs:
             continue
-        s = _set_stats(_parts(solver, specs, config))
+        s = _set_stats(_parts(solver, specs, config, cache))
         meds, labels = [], []
         for net in randoms:
-            q = _set_stats(_parts(net, specs, config))
+            q = _set_stats(_parts(net, specs, config, cache))
             meds.append(q["median"])
             labels.append(q["behaviour"])
         labels = [b for b in labels if b is not None]
@@ -487,14 +539,14 @@ def _task_summary_lines(runs_df: pd.DataFrame, levels: dict | None, task: str) -
     return lines
 
 
-def summarise(out: str | os.PathLike, runs: int, failed: dict[int, str] | None = None) -> CampaignResult:
-    """Write the tables, Figure 4 and the summary of the finished runs in ``out``."""
+def summarise(out: str | os.PathLike, runs: int, failed: dict[int, str] | None = None, *, cache: dict | None = None) -> CampaignResult:
+    """Write the tables, Figure 4 and the summary of the finished runs in ``out`` (``cache``: see :func:`_parts`)."""
     out = Path(out)
     failed = failed or {}
-    runs_df, trials_df = campaign_tables(out, runs)
+    runs_df, trials_df = campaign_tables(out, runs, cache)
     _write_table(runs_df, out / "runs")
     _write_table(trials_df, out / "trials")
-    levels = campaign_levels(out, runs_df)
+    levels = campaign_levels(out, runs_df, cache)
     task = "clap-light"
     if len(runs_df):
         task = DesignConfig.from_dict(load_result(out / "runs" / f"run_{int(runs_df['run'].iloc[0]):03d}")["config"]).task

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pandas as pd
 import pytest
 
 from design.campaign import run_campaign
@@ -48,3 +49,33 @@ def test_a_killed_runs_temporary_files_are_removed_when_it_is_redone(tmp_path):
     again = run_campaign(tiny(), tmp_path, runs=2, seed=4, workers=0, record=False)
     assert again.reused == 1 and (run1 / "result.json").is_file()
     assert not any(p.exists() for p in stale) and not list(run1.glob(".*.partial-*")) and kept.exists()
+
+
+def test_the_summary_from_the_warmed_cache_is_the_simulated_one(tmp_path, monkeypatch):
+    """run_campaign simulates a finished run's summary parts while the others go on (design.campaign._warm_parts);
+    a summary from that cache equals one simulated from the files, and a run whose files changed is simulated again."""
+    import design.behaviour
+    from design.campaign import _warm_parts, summarise
+    from logs.errors import BNRoboticsError
+
+    r = run_campaign(tiny(), tmp_path, runs=3, seed=4, workers=0, record=False)  # (in-process: nothing warmed)
+    cache: dict = {}
+    for i in range(3):
+        _warm_parts(tmp_path, i, cache)
+    # each run's final network on its 2 sets, its starting network on them, the hand-made solver on them
+    assert len(cache) == 3 * 2 + 3 * 2 + 2
+    real = design.behaviour.trial_parts
+
+    def fail(*a, **k):
+        raise AssertionError("simulated although cached")
+
+    monkeypatch.setattr(design.behaviour, "trial_parts", fail)
+    again = summarise(tmp_path, 3, cache=cache)
+    assert again.summary == r.summary
+    pd.testing.assert_frame_equal(again.runs, r.runs)
+    pd.testing.assert_frame_equal(again.trials, r.trials)
+    monkeypatch.setattr(design.behaviour, "trial_parts", real)
+    run = tmp_path / "runs" / "run_001"  # a network that is not the run's: a miss, simulated, and refused
+    (run / "network.json").write_text((run / "initial_network.json").read_text())
+    with pytest.raises(BNRoboticsError, match="do not belong together"):
+        summarise(tmp_path, 3, cache=cache)
