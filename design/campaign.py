@@ -43,7 +43,7 @@ from logs.errors import BNRoboticsError, ParameterError
 from logs.jsonable import json_dumps
 from sim.rng import spawn_seeds
 
-__all__ = ["success_error", "TASK_SUCCESS_ERROR", "RunJob", "prepare_campaign", "execute_runs", "CampaignResult", "SchedulerError", "dask_client", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "PAPER", "campaign_tables", "campaign_levels", "summary_lines", "RUN_COLUMNS"]
+__all__ = ["success_error", "TASK_SUCCESS_ERROR", "RunJob", "prepare_campaign", "execute_runs", "CampaignResult", "SchedulerError", "dask_client", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "PAPER", "campaign_tables", "campaign_levels", "summary_lines", "warm_summary", "RUN_COLUMNS"]
 
 log = logging.getLogger(__name__)
 
@@ -98,15 +98,13 @@ def _parts(net, specs, config: DesignConfig, cache: dict | None = None) -> dict[
     return out
 
 
-def _warm_parts(out: Path, run: int, cache: dict) -> None:
+def warm_summary(out: Path, run: int, cache: dict) -> None:
     """What :func:`summarise` will simulate for the finished run ``run`` (its trials' parts, its starting network's
     level on its sets, the hand-made controller's once), into ``cache``, while the other runs go on: the campaign's
-    serial tail was mostly these simulations (about 4 s of 30 runs) and the first imports of the tables' and the
-    figure's libraries.  Best effort: whatever fails here is computed (and reported) by :func:`summarise`."""
+    serial tail was mostly these simulations (about 4 s of 30 runs) and a first import of scipy.stats (2 s).  Best effort: whatever fails here is computed (and reported) by :func:`summarise`."""
     try:
         if not cache:
-            import matplotlib  # noqa: F401  (the figure's and the summary's imports, once, off the tail)
-            import scipy.stats  # noqa: F401
+            import scipy.stats  # noqa: F401  (the summary's tests: its slowest first import, once, off the tail)
         from design.baselines import hand_made, task_hand_made
         from design.objective import TrialSets
         from sim.network_io import load_network
@@ -306,13 +304,13 @@ def run_campaign(
     t0 = time.perf_counter()
     out, seeds, todo = prepare_campaign(config, out, runs=runs, seed=seed)
     jobs = [RunJob(out, i, seeds[i]) for i in todo]
-    cache: dict = {}  # the summary's simulations, done as the runs finish (_warm_parts)
+    cache: dict = {}  # the summary's simulations, done as the runs finish (warm_summary)
 
     def finished(job, res):
-        if res is not None and (workers or scheduler):
-            _warm_parts(out, job.run, cache)
         if progress:
             progress(job.run, res)
+        if res is not None and (workers or scheduler):
+            warm_summary(out, job.run, cache)
 
     failed = execute_runs(config, jobs, workers=workers, scheduler=scheduler, record=record, dashboard=dashboard, progress=finished)
     result = summarise(out, runs, {run: msg for (_, run), msg in failed.items()}, cache=cache)

@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 
 from design.campaign import (GOOD_ERROR, SUCCESS_ERROR, RunJob, campaign_levels, campaign_tables, execute_runs,
-                             prepare_campaign, summarise)
+                             prepare_campaign, summarise, warm_summary)
 from design.config import DesignConfig, Phase
 from logs.atomic import atomic_write, atomic_write_text
 from logs.errors import ParameterError
@@ -195,10 +195,17 @@ def run_sweep(
     reused = len(configs) * int(runs) - len(jobs)
     if planned is not None:
         planned(len(jobs), reused)
-    cb = (lambda job, res: progress(job.out.name, job.run, res)) if progress else None
+    cache: dict = {}  # the cells' summary simulations, done as their runs finish (design.campaign.warm_summary)
+
+    def cb(job, res):
+        if progress:
+            progress(job.out.name, job.run, res)
+        if res is not None and (workers or scheduler):
+            warm_summary(job.out, job.run, cache)
+
     failed = execute_runs(by_dir, jobs, workers=workers, scheduler=scheduler, record=record, progress=cb, dashboard=dashboard)
     for d in by_dir:
-        summarise(d, runs, {r: m for (dd, r), m in failed.items() if dd == d})
+        summarise(d, runs, {r: m for (dd, r), m in failed.items() if dd == d}, cache=cache)
     table = sweep_table(out, settings, runs)
     return Sweep(table, out, failed, reused)
 

@@ -52,16 +52,16 @@ def test_a_killed_runs_temporary_files_are_removed_when_it_is_redone(tmp_path):
 
 
 def test_the_summary_from_the_warmed_cache_is_the_simulated_one(tmp_path, monkeypatch):
-    """run_campaign simulates a finished run's summary parts while the others go on (design.campaign._warm_parts);
+    """run_campaign simulates a finished run's summary parts while the others go on (design.campaign.warm_summary);
     a summary from that cache equals one simulated from the files, and a run whose files changed is simulated again."""
     import design.behaviour
-    from design.campaign import _warm_parts, summarise
+    from design.campaign import warm_summary, summarise
     from logs.errors import BNRoboticsError
 
     r = run_campaign(tiny(), tmp_path, runs=3, seed=4, workers=0, record=False)  # (in-process: nothing warmed)
     cache: dict = {}
     for i in range(3):
-        _warm_parts(tmp_path, i, cache)
+        warm_summary(tmp_path, i, cache)
     # each run's final network on its 2 sets, its starting network on them, the hand-made solver on them
     assert len(cache) == 3 * 2 + 3 * 2 + 2
     real = design.behaviour.trial_parts

@@ -236,6 +236,11 @@ def test_campaign_same_table_with_1_and_2_workers(tmp_path):
     c = run_campaign(cfg, tmp_path / "c", runs=3, seed=2, workers=0, record=False)
     pd.testing.assert_frame_equal(a.trials, b.trials)
     pd.testing.assert_frame_equal(a.trials, c.trials)
+    # on Dask the summary's simulations are cached as the runs finish (design.campaign.warm_summary): the same summary
+    timeless = [col for col in a.runs.columns if col not in ("seconds", "total_seconds")]
+    pd.testing.assert_frame_equal(b.runs[timeless], c.runs[timeless])
+    assert b.summary.splitlines()[1:] == c.summary.splitlines()[1:]
+    assert (tmp_path / "b" / "levels.json").read_text() == (tmp_path / "c" / "levels.json").read_text()
 
 
 def test_unreachable_scheduler_fails_fast(tmp_path):
