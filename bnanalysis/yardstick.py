@@ -126,9 +126,9 @@ def bench_campaign_efficiency(*, runs: int = 6, iterations: tuple[int, int] = (5
 def bench_yardstick(size: str = "full", echo=print) -> dict:
     """The three rows at ``size`` (``full``: the targets' sizes; ``quick``; ``tiny``: the tests'), printed with ``echo``."""
     S = {
-        # the campaign row at its target's size (30 paper-length runs, about 2 minutes on 2 cores): a small campaign of
-        # runs of a second or two each is mostly the fixed costs (the cluster's start, each worker's first kernel
-        # load, the tables and Figure 4: about 7 s), which a real campaign spreads over its runs
+        # the campaign row at its target's size (30 paper-length runs, about 2.5 minutes on 2 cores): a small campaign
+        # of runs of a second or two each is mostly the fixed costs (the cluster's start, each worker's imports and
+        # first kernel load, the last run's tail, the tables and Figure 4: about 10 s), which 30 runs spread
         "full": dict(trials=30, steps=1000, repeat=5, design=(5000, 20000), campaign=dict(runs=30, iterations=(5000, 20000))),
         "quick": dict(trials=30, steps=200, repeat=2, design=(500, 2000), campaign=dict(runs=4, iterations=(100, 200))),
         "tiny": dict(trials=4, steps=40, repeat=1, design=(10, 20), campaign=None),

@@ -100,8 +100,11 @@ def _parts(net, specs, config: DesignConfig, cache: dict | None = None) -> dict[
 
 def warm_summary(out: Path, run: int, cache: dict) -> None:
     """What :func:`summarise` will simulate for the finished run ``run`` (its trials' parts, its starting network's
-    level on its sets, the hand-made controller's once), into ``cache``, while the other runs go on: the campaign's
-    serial tail was mostly these simulations (about 4 s of 30 runs) and a first import of scipy.stats (2 s).  Best effort: whatever fails here is computed (and reported) by :func:`summarise`."""
+    level on its sets, the hand-made controller's once), into ``cache``, while the other runs go on.
+
+    A campaign's serial tail after its last run was mostly these simulations (about 4 s for 30 runs) and a first
+    import of scipy.stats (2 s).  Best effort: whatever fails here is done again, and reported, by :func:`summarise`.
+    """
     try:
         if not cache:
             import scipy.stats  # noqa: F401  (the summary's tests: its slowest first import, once, off the tail)
