@@ -5,10 +5,10 @@ measured in the same run does not.  Three rows (issue 14):
 
 * **kernel / plain loop**: robot-steps per second of :func:`sim.kernel.evaluate` over those of the
   plain loop, on the same network and the same 30 trials;
-* **design run / plain full evaluation**: a design run of the given length (best of a few, alternated with the
-  plain loop's timings), against evaluating every candidate (and each phase's starting network) in full with
-  the plain loop -- that cost is the plain loop's measured time per evaluation of each phase's training batch
-  times the number of evaluations, not 25,000 evaluations actually run;
+* **design run / plain full evaluation**: a design run of the given length against evaluating every candidate (and
+  each phase's starting network) in full with the plain loop -- that cost is the plain loop's measured time per
+  evaluation of each phase's training batch, over blocks of 4 % of those evaluations, times the number of
+  evaluations, not 25,000 evaluations actually run (each side the best of a few runs, alternated);
 * **campaign efficiency**: a campaign's wall time over (sum of its runs' own whole times / workers): at the ``full``
   size the target's 30 paper-length runs, at the smaller sizes a small campaign (whose ratio is then mostly the
   campaign's fixed costs).
@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-__all__ = ["bench_plain", "bench_design_vs_plain", "bench_campaign_efficiency", "bench_yardstick"]
+__all__ = ["SAMPLE", "bench_plain", "bench_design_vs_plain", "bench_campaign_efficiency", "bench_yardstick"]
 
 
 def _best(fn, repeat: int) -> float:
@@ -63,14 +63,21 @@ def bench_plain(*, trials: int = 30, steps: int = 1000, repeat: int = 5, seeds=(
     return {"plain_steps_per_s": total / t_plain, "kernel_steps_per_s": total / t_ker, "kernel_over_plain": t_plain / t_ker}
 
 
+SAMPLE = 25
+"""The design row's plain side evaluates each phase's batch ``iterations // SAMPLE`` times in a block (4 % of the
+evaluations a plain full run makes: about as long as the design run itself)."""
+
+
 def bench_design_vs_plain(iterations: tuple[int, int] = (5000, 20000), *, seed: int = 1, repeat: int = 3) -> dict:
     """A design run of the paper's schedule with ``iterations``, against every candidate evaluated in full by the plain loop.
 
-    The design run is repeated ``repeat`` times, each between two timings of the plain loop, and each side is the
-    best of its timings (as :func:`bench_plain` alternates its two sides): on a machine that changes speed from one
-    minute to the next, a single design run against the plain loop's best time measured the machine's moment as
-    much as the code (one bench run gave 19.7 x with the plain loop timed in the fast mode and the design run in a
-    slow one, where the runs on either side gave 28 x).
+    Both sides are timed the same way: ``repeat`` design runs alternate with ``repeat + 1`` blocks of the plain
+    loop, each block evaluating each phase's training batch ``iterations // SAMPLE`` times (4 % of the evaluations
+    of a plain full run, so about as long as a design run), and each side is the best of its runs.  The plain full
+    evaluation is then the best block's time per evaluation of each phase's batch times that phase's number of
+    evaluations (its iterations and its starting network).  (Until the tenth session a single design run was
+    divided into the plain loop's best single evaluations: on a machine that changes speed from one minute to the
+    next that measured the moment as much as the code: 19.7 x in one run, 28 x in the runs on either side.)
     """
     from design.config import DesignConfig, paper_schedule
     from design.descent import initial_network, run_descent
@@ -80,27 +87,33 @@ def bench_design_vs_plain(iterations: tuple[int, int] = (5000, 20000), *, seed: 
     cfg = DesignConfig(schedule=paper_schedule(iterations))
     run_descent(DesignConfig(schedule=paper_schedule((20, 20))), seed)  # compile / load the kernels
     net = initial_network(cfg, seed)
-    batches = []
+    batches, counts = [], []
     for phase in cfg.schedule:
         sets = make_sets(phase.task, net.n, cfg.set_seed, cfg.n_train, 0)
         batches.append(cfg.task_def(phase.task).batch(sets.train, net.n))
+        counts.append(max(1, phase.iterations // SAMPLE))
         plain_errors(net, batches[-1], cfg.coupling, cfg.world)
 
-    def plain_costs():
-        return [_best(lambda: plain_errors(net, b, cfg.coupling, cfg.world), 3) for b in batches]
+    def plain_block():  # this thread's CPU time per evaluation of each phase's batch, over a block of evaluations
+        per = []
+        for b, k in zip(batches, counts):
+            t = time.thread_time()
+            for _ in range(k):
+                plain_errors(net, b, cfg.coupling, cfg.world)
+            per.append((time.thread_time() - t) / k)
+        return per
 
-    # the plain loop's time per evaluation of each phase's batch: the best of its timings around the design runs
-    per_eval = plain_costs()
+    per_eval = plain_block()
     secs = np.inf
     for _ in range(max(1, repeat)):
         t = time.thread_time()
         res = run_descent(cfg, seed)
         secs = min(secs, time.thread_time() - t)
-        per_eval = [min(a, b) for a, b in zip(per_eval, plain_costs())]
+        per_eval = [min(a, b) for a, b in zip(per_eval, plain_block())]
     plain = sum(one * (phase.iterations + 1) for one, phase in zip(per_eval, cfg.schedule))  # + each phase's start
     return {
         "iterations": sum(iterations), "design_seconds": secs, "design_runs": max(1, repeat), "plain_full_seconds": plain,
-        "plain_seconds_per_evaluation": per_eval, "design_over_plain_full": plain / secs,
+        "plain_seconds_per_evaluation": per_eval, "plain_evaluations_per_block": counts, "design_over_plain_full": plain / secs,
         "saved_fraction": res.saved_fraction, "final_error": float(res.error),
     }
 
