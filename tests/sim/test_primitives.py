@@ -161,7 +161,7 @@ def test_event_words_hold_every_step_at_which_a_trial_changes(n_trials, steps):
         assert int(out[1]) == (1 << m) - 1
         for j in range(m):
             g = sel[c0 + j]
-            expect = {1} | {int(batch.perturb_step[g])} - {0} | {int(c) for c in batch.claps[g, : batch.n_claps[g]]}
+            expect = {1} | ({int(batch.perturb_step[g])} - {0}) | {int(c) for c in batch.claps[g, : batch.n_claps[g]]}
             expect |= {int(c) + 1 for c in batch.claps[g, : batch.n_claps[g]] if c < steps}
             marked = {t for t in range(steps + 2) if (int(out[t]) >> j) & 1}
             assert marked == expect
