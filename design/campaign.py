@@ -43,7 +43,7 @@ from logs.errors import BNRoboticsError, ParameterError
 from logs.jsonable import json_dumps
 from sim.rng import spawn_seeds
 
-__all__ = ["success_error", "TASK_SUCCESS_ERROR", "RunJob", "prepare_campaign", "execute_runs", "CampaignResult", "SchedulerError", "dask_client", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "PAPER", "campaign_tables", "campaign_levels", "summary_lines", "warm_summary", "RUN_COLUMNS"]
+__all__ = ["success_error", "TASK_SUCCESS_ERROR", "RunJob", "prepare_campaign", "execute_runs", "CampaignResult", "SchedulerError", "dask_client", "run_campaign", "summarise", "SUCCESS_ERROR", "GOOD_ERROR", "PAPER", "campaign_tables", "campaign_levels", "summary_lines", "warm_summary", "warming", "RUN_COLUMNS"]
 
 log = logging.getLogger(__name__)
 
@@ -98,6 +98,21 @@ def _parts(net, specs, config: DesignConfig, cache: dict | None = None) -> dict[
     return out
 
 
+def _last_sets(run_dir: Path):
+    """The trial sets of a run's last phase (``sets.json``), as :class:`design.objective.TrialSets`."""
+    from design.objective import TrialSets
+
+    return TrialSets.from_dict(json.loads((run_dir / "sets.json").read_text())[-1])
+
+
+def _level_controller(config: DesignConfig):
+    """(name, network) of the hand-made controller that does the campaign's task (clap-light: 'solver'), the level's."""
+    from design.baselines import hand_made, task_hand_made
+
+    name = task_hand_made(config.task)[0]
+    return name, hand_made(name, config.coupling)
+
+
 def warm_summary(out: Path, run: int, cache: dict) -> None:
     """What :func:`summarise` will simulate for the finished run ``run`` (its trials' parts, its starting network's
     level on its sets, the hand-made controller's once), into ``cache``, while the other runs go on.
@@ -108,8 +123,6 @@ def warm_summary(out: Path, run: int, cache: dict) -> None:
     try:
         if not cache:
             import scipy.stats  # noqa: F401  (the summary's tests: its slowest first import, once, off the tail)
-        from design.baselines import hand_made, task_hand_made
-        from design.objective import TrialSets
         from sim.network_io import load_network
 
         run_dir = out / "runs" / f"run_{run:03d}"
@@ -118,15 +131,27 @@ def warm_summary(out: Path, run: int, cache: dict) -> None:
             return
         _run_parts(run_dir, res, cache)
         config = DesignConfig.from_dict(res["config"])
-        sets = TrialSets.from_dict(json.loads((run_dir / "sets.json").read_text())[-1])
+        sets = _last_sets(run_dir)
         start = load_network(run_dir / "initial_network.json")
-        solver = hand_made(task_hand_made(config.task)[0], config.coupling)
+        _, solver = _level_controller(config)
         for specs in (sets.train, sets.test):
             if specs:
                 _parts(start, specs, config, cache)
                 _parts(solver, specs, config, cache)
     except Exception as exc:  # (summarise does the same work again and reports what is wrong)
         log.debug("warming the summary of run %d failed: %s", run, exc)
+
+
+def warming(cache: dict, parallel: bool, report: Callable | None = None) -> Callable:
+    """An :func:`execute_runs` progress callback: ``report(job, result)``, then (runs on workers, ``parallel``)
+    :func:`warm_summary` of the finished run into ``cache``, for :func:`summarise`."""
+    def finished(job, res):
+        if report is not None:
+            report(job, res)
+        if res is not None and parallel:
+            warm_summary(job.out, job.run, cache)
+
+    return finished
 
 
 def _set_stats(p: dict[str, np.ndarray]) -> dict:
@@ -308,13 +333,7 @@ def run_campaign(
     out, seeds, todo = prepare_campaign(config, out, runs=runs, seed=seed)
     jobs = [RunJob(out, i, seeds[i]) for i in todo]
     cache: dict = {}  # the summary's simulations, done as the runs finish (warm_summary)
-
-    def finished(job, res):
-        if progress:
-            progress(job.run, res)
-        if res is not None and (workers or scheduler):
-            warm_summary(out, job.run, cache)
-
+    finished = warming(cache, bool(workers or scheduler), (lambda job, res: progress(job.run, res)) if progress else None)
     failed = execute_runs(config, jobs, workers=workers, scheduler=scheduler, record=record, dashboard=dashboard, progress=finished)
     result = summarise(out, runs, {run: msg for (_, run), msg in failed.items()}, cache=cache)
     result.reused = runs - len(todo)
@@ -348,11 +367,10 @@ def _run_parts(run_dir: Path, res: dict, cache: dict | None = None) -> dict[str,
     (``result.json``) are read back and the trials re-simulated with the kernel (a few milliseconds);
     the errors must equal those stored in ``result.json`` (else the files do not belong together).
     """
-    from design.objective import TrialSets
     from sim.network_io import load_network
 
     config = DesignConfig.from_dict(res["config"])
-    sets = TrialSets.from_dict(json.loads((run_dir / "sets.json").read_text())[-1])
+    sets = _last_sets(run_dir)
     net = load_network(run_dir / "network.json")
     out = {}
     for which, specs, stored in (("train", sets.train, res["train_errors"]), ("test", sets.test, res["test_errors"])):
@@ -441,8 +459,6 @@ def campaign_levels(out: str | os.PathLike, runs_df: pd.DataFrame, cache: dict |
     ``solver_behaviour``, ``random_median`` (median over networks of each network's median error),
     ``random_behaviours`` (label -> count); empty when no run has finished.
     """
-    from design.baselines import hand_made, task_hand_made
-    from design.objective import TrialSets
     from sim.network_io import load_network
 
     out = Path(out)
@@ -451,9 +467,8 @@ def campaign_levels(out: str | os.PathLike, runs_df: pd.DataFrame, cache: dict |
     first = out / "runs" / f"run_{int(runs_df['run'].iloc[0]):03d}"
     res = load_result(first)
     config = DesignConfig.from_dict(res["config"])
-    sets = TrialSets.from_dict(json.loads((first / "sets.json").read_text())[-1])
-    name = task_hand_made(config.task)[0]  # the hand-made controller that does the task (clap-light: 'solver')
-    solver = hand_made(name, config.coupling)
+    sets = _last_sets(first)
+    name, solver = _level_controller(config)
     randoms = [load_network(out / "runs" / f"run_{int(i):03d}" / "initial_network.json") for i in runs_df["run"]]
     levels: dict = {}
     for which in ("train", "test"):

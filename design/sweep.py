@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 
 from design.campaign import (GOOD_ERROR, SUCCESS_ERROR, RunJob, campaign_levels, campaign_tables, execute_runs,
-                             prepare_campaign, summarise, warm_summary)
+                             prepare_campaign, summarise, warming)
 from design.config import DesignConfig, Phase
 from logs.atomic import atomic_write, atomic_write_text
 from logs.errors import ParameterError
@@ -196,13 +196,7 @@ def run_sweep(
     if planned is not None:
         planned(len(jobs), reused)
     cache: dict = {}  # the cells' summary simulations, done as their runs finish (design.campaign.warm_summary)
-
-    def cb(job, res):
-        if progress:
-            progress(job.out.name, job.run, res)
-        if res is not None and (workers or scheduler):
-            warm_summary(job.out, job.run, cache)
-
+    cb = warming(cache, bool(workers or scheduler), (lambda job, res: progress(job.out.name, job.run, res)) if progress else None)
     failed = execute_runs(by_dir, jobs, workers=workers, scheduler=scheduler, record=record, progress=cb, dashboard=dashboard)
     for d in by_dir:
         summarise(d, runs, {r: m for (dd, r), m in failed.items() if dd == d}, cache=cache)
