@@ -1,9 +1,10 @@
-"""The composed kernel (:mod:`sim._kernels.composed`) against the paper's own kernel (:mod:`sim.kernel`).
+"""The composed kernel (:mod:`sim._kernels.composed`) against the paper's former kernel of its own.
 
-The paper's task written through the parts API (:class:`sim.tasks.clap_light_parts.ComposedClapLight`, with its
-lane stages) runs in the composed kernel; the registered ``clap-light`` runs in :mod:`sim.kernel`.  Both evaluate the
-same networks on the same batch, alternately, in one process: the row is the ratio of their rates (target: the
-composed kernel at >= 95 % of the paper's).  Beside it, the rates of the two other composed tasks.
+The registered ``clap-light`` (:class:`sim.tasks.ClapLight`, with its lane stages) runs in the composed kernel; the
+paper's task's former kernel is kept frozen as the baseline (:mod:`benchmarks.former_kernel`).  Both evaluate the
+same networks on the same batch, alternately, in one process, each through its compiled entry with its arguments
+found once (the kernels alone; the Python of a call is timed in docs/performance.md): the row is the ratio of their
+rates (target: the composed kernel at >= 95 % of the former).  Beside it, the rates of the two other composed tasks.
 """
 
 from __future__ import annotations
@@ -22,21 +23,23 @@ def bench_composed(*, trials: int = 30, steps: int = 1000, rounds: int = 5, repe
     from sim.kernel import kernel_network
     from sim.network import random_network
     from sim.tasks import get_task
-    from sim.tasks.clap_light_parts import ComposedClapLight
+    from benchmarks.former_kernel import former_evaluator
 
     paper = get_task("clap-light")
     paper = paper.with_trials(paper.trials.replace(steps=steps, clap_range=paper_clap_range(steps)))
-    composed = ComposedClapLight(trials=paper.trials)
     specs = paper.make_trials(trials, 20, 5)
     batch = paper.batch(specs, 20)
     kns = [kernel_network(random_network(20, 3, rng=s), paper.coupling) for s in seeds]
-    for kn in kns:  # compile or load, and the same errors
-        if not np.array_equal(paper.evaluate(kn, batch).errors, composed.evaluate(kn, batch).errors):
-            raise AssertionError("the composed kernel's errors differ from the paper kernel's")
+    former = [former_evaluator(kn, batch, paper.coupling, paper.world) for kn in kns]
+    for kn, call in zip(kns, former):  # compile or load, and the same errors
+        if not np.array_equal(paper.evaluate(kn, batch).errors, call()[1]):
+            raise AssertionError("the composed kernel's errors differ from the former kernel's")
+    composed = [paper.compiled_evaluation(kn, batch) for kn in kns]  # (the kernels alone: no Python around either)
+    runs = {"paper": lambda: [call() for call in former], "composed": lambda: [call() for call in composed]}
     best = {"paper": np.inf, "composed": np.inf}
     for _ in range(rounds):
-        for name, task in (("paper", paper), ("composed", composed)):
-            best[name] = min(best[name], _best(lambda: [task.evaluate(kn, batch) for kn in kns], repeat))
+        for name, run in runs.items():
+            best[name] = min(best[name], _best(run, repeat))
     n = trials * steps * len(kns)
     out = {"paper_steps_per_s": n / best["paper"], "composed_steps_per_s": n / best["composed"],
            "composed_over_paper": best["paper"] / best["composed"]}

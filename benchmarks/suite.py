@@ -171,10 +171,10 @@ def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo
     echo(f"  campaign of 30 runs on 2 cores (projected) {d['campaign_projection_seconds_2_cores'] / 60:.1f} min" + ("   (target <= 5 min)" if full else ""))
     from benchmarks.composed import bench_composed
 
-    cm = bench_composed(trials=S["runner_trials"], steps=S["runner_steps"], rounds=3 if full else 1, repeat=S["repeat"] * 2)
+    cm = bench_composed(trials=S["runner_trials"], steps=S["runner_steps"], rounds=8 if full else 1, repeat=S["repeat"] * 2)
     results["composed"] = cm
-    echo(f"  composed kernel on the paper's task {cm['composed_steps_per_s'] / 1e6:.2f} M robot-steps/s = "
-         f"{cm['composed_over_paper']:.3f} x the paper's kernel ({cm['paper_steps_per_s'] / 1e6:.2f} M)   (target >= 0.95 x); "
+    echo(f"  the paper's task in the composed kernel {cm['composed_steps_per_s'] / 1e6:.2f} M robot-steps/s = "
+         f"{cm['composed_over_paper']:.3f} x its former kernel ({cm['paper_steps_per_s'] / 1e6:.2f} M)   (target >= 0.95 x); "
          f"obstacles {cm['obstacles_steps_per_s'] / 1e6:.2f} M, phototaxis-obstacles {cm['phototaxis-obstacles_steps_per_s'] / 1e6:.2f} M")
     from benchmarks.yardstick import bench_yardstick
 

@@ -75,7 +75,8 @@ class FlipEvaluator:
     shortcuts : bool, default=True
     task : sim.tasks.Task, optional
         The task whose kernel evaluates (default: the paper's, :func:`sim.kernel.evaluate`).  Tasks
-        without exact partial re-simulation (``Task.INCREMENTAL`` false) use the read-set shortcut only.
+        without exact partial re-simulation (``Task.INCREMENTAL`` false) use the read-set shortcut and, where their
+        scores are at most 1 (``Task.SCORES_AT_MOST_ONE``), early rejection.
     """
 
     def __init__(self, kn: KernelNetwork, coupling: Coupling, world: WorldConfig, *, shortcuts: bool = True, task=None) -> None:
@@ -100,6 +101,8 @@ class FlipEvaluator:
     def _evaluate(self, **kw):
         if self.task is None or self.task.INCREMENTAL:
             return evaluate(self.kn, self.batch, self.coupling, self.world, **kw)
+        if not self.task.SCORES_AT_MOST_ONE and kw.get("bound") is not None:  # (no early rejection: its bound needs scores <= 1)
+            kw = {**kw, "bound": None, "known_lb": 0.0}
         return self.task.evaluate(self.kn, self.batch, **kw)
 
     def set_batch(self, batch: TrialBatch) -> float:

@@ -19,8 +19,8 @@ controller) is the policy::
 * The episode terminates after T steps (``task.trials.steps``); it is never truncated.
 
 ``reset(seed=s)`` runs the trial ``task.make_trials(1, n_nodes, s)[0]``.  A step is the one of the readable runner
-(:func:`sim.tasks.runner.run_reference`) with the network taken out: the same four parts (``sense``,
-``actuate``, ``constrain``, ``score``) called as plain Python in the same order, so a network driven through the
+(:func:`sim.tasks.runner.run_reference`) with the network taken out: the same parts (``sense`` and, in a noisy
+world, ``noise``, ``actuate``, ``constrain``, ``score``) called as plain Python in the same order, so a network driven through the
 environment gives the runner's trace bit for bit (tested).
 """
 
@@ -102,7 +102,7 @@ class TaskEnv(TrialEnv):
         """
         T = self.task.trials.steps
         spec = self._start(seed, options, lambda s: self.task.make_trials(1, self.n_nodes, s)[0], T)
-        _, self.factor = noise_arrays(spec.noise_seed, T, self.task.world)
+        self.offset, self.factor = noise_arrays(spec.noise_seed, T, self.task.world)
         self._perturb()
         return self._observe(), {"trial": spec}
 
@@ -149,4 +149,6 @@ class TaskEnv(TrialEnv):
     def _observe(self) -> dict:
         _, clap = self._phase()
         self._reading = float(self.parts.sense(self.x, self.y, self.c, self.s, self.t, clap, self.elements, self._values, self._bits))
+        if self.task.world.noisy and self.parts.noise is not None and self.t <= self.task.trials.steps:
+            self.parts.noise(int(self.offset[self.t - 1]), self._values, self._bits, self.elements)
         return {"inputs": self._bits[: self.n_inputs].astype(np.int8), "step": np.int64(self.t)}

@@ -14,7 +14,8 @@ def register(sub) -> None:
                         description="The tasks a robot can be recorded, designed and analysed on, the default first: the "
                         "built-in ones (sim.tasks), those of installed plug-ins (entry point group bnrobotics.tasks) and "
                         "those given with --task FILE.py:Class; each with where it comes from, its sensors (bits, roles, "
-                        "encoding), actuators and coupling roles (width, input/output, default node names); with -v also "
+                        "encoding), actuators, coupling roles (width, input/output, default node names) and the exact "
+                        "shortcuts its design runs use (read sets, early rejection, partial re-simulation); with -v also "
                         "its score.  A plug-in that fails its checks is one error line (exit 2).")
     p.add_argument("--task", action="append", default=[], metavar="NAME",
                    help="also load and list this task: a name, or FILE.py:Class, a sim.tasks.Task subclass of a Python "
@@ -40,6 +41,7 @@ def task_description(name: str) -> dict:
         "roles": [{"role": r, "width": w, "kind": kind, "description": desc, "default_nodes": list(defaults[r])}
                   for r, w, kind, desc in t.COUPLING.ROLES],
         "score": t.score_doc(),
+        "shortcuts": list(t.shortcuts()),
     }
 
 
@@ -53,6 +55,7 @@ def _lines(d: dict, verbose: bool) -> list[str]:
         out.append(f"{pad}actuator  {a['name']} on {a['role']}: {a['encoding']}")
     for r in d["roles"]:
         out.append(f"{pad}role      {r['role']} ({r['kind']}, {r['width']} wide): default nodes {' '.join(r['default_nodes'])}")
+    out.append(f"{pad}shortcuts {', '.join(d['shortcuts'])} (exact, in design runs)")
     if verbose:
         out.append(f"{pad}score     {d['score']}")
     return out

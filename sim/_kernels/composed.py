@@ -52,30 +52,35 @@ __all__ = ["Wires", "CRecord", "KEEP_DAYS", "composed_kernel", "kernel_dir", "ru
 
 Wires = namedtuple("Wires", ["inputs", "outputs"])
 Wires.__doc__ = """The input nodes (in the coupling's input order) and output nodes, int64 arrays."""
-CRecord = namedtuple("CRecord", ["on", "states", "pose", "bits", "values", "outs", "clap", "score", "final"])
+CRecord = namedtuple("CRecord", ["on", "states", "pose", "bits", "values", "outs", "clap", "score", "final", "readw"])
 CRecord.__doc__ = """What :func:`run` records (``on``) into arrays of shape (n, T, ...) (empty when off): states, pose
-(x, y, theta, cos, sin), input bits, sensor values, output bits, clap bits, step scores, and the final pose (n, 5)."""
+(x, y, theta, cos, sin), input bits, sensor values, output bits, clap bits, step scores, and the final pose (n, 5);
+``readw`` (T + 1, N, 2**K) uint64, or empty: under an update scheme with read tracking, each step's reads as lane
+words (what :mod:`sim.incremental`'s stored trajectories keep)."""
 
 
-sense = actuate = constrain = score = None  # the task's parts: set in each composition's own module (composed_kernel)
+sense = actuate = constrain = score = noise = None  # the task's parts: set in each composition's own module (composed_kernel)
 sense_lanes = move_lanes = None  # the lane stages: the task's own, or the defaults below (composed_kernel)
 
 
-def default_sense_lanes(xs, ys, cs, sn, m, t, snd, E, inputs, words, reading, vals, lbits, scratch, wscratch):  # pragma: no cover - compiled
-    # every lane's sense at its pose: its bits into the input words, its reading and values kept for the score and the record
+def default_sense_lanes(xs, ys, cs, sn, m, t, snd, E, inputs, words, reading, vals, lbits, scratch, wscratch, tr, sel, c0, noisy, on):  # pragma: no cover - compiled
+    # every lane's sense at its pose (and its noise, in a noisy world): its bits into the input words, its reading and
+    # values kept for the score and the record (on: whether the values are recorded; a task's own stage may skip them)
     one = np.uint64(1)
     for b in range(inputs.size):
         words[inputs[b]] = np.uint64(0)
     for j in range(m):
         clapped = ((snd >> np.uint64(j)) & one) != 0
         reading[j] = sense(xs[j], ys[j], cs[j], sn[j], t, clapped, E, vals[j], lbits[j])
+        if noisy is not None:
+            noise(tr.sector_offset[sel[c0 + j], t - 1], vals[j], lbits[j], E)
         bit = one << np.uint64(j)
         for b in range(inputs.size):
             if lbits[j, b]:
                 words[inputs[b]] |= bit
 
 
-def default_move_lanes(xs, ys, ths, cs, sn, m, words, outputs, E, P, tr, sel, c0, t, ph, reading, lbits, outs, sc):  # pragma: no cover - compiled
+def default_move_lanes(xs, ys, ths, cs, sn, m, words, outputs, E, P, tr, sel, c0, t, ph, par, reading, lbits, outs, sc):  # pragma: no cover - compiled
     # every lane's outputs -> actuate (times the trial's wheel factors under noise) -> move -> constrain -> score
     one = np.uint64(1)
     for j in range(m):
@@ -128,6 +133,7 @@ def run(net, A, E, tr, P, D, rec, opt, T, noisy, kinds):  # pragma: no cover - c
     cs = np.zeros(64)
     sn = np.zeros(64)
     ph = np.zeros(64, dtype=np.int64)
+    par = np.zeros(64, dtype=np.uint8)  # the phase's parity, for a lane stage's SIMD loop (a byte: int64 phases cost 5 %)
     cnt = np.zeros(64, dtype=kinds[1].dtype)  # the lane's score sum of its current phase, not yet added to sums
     cf = np.zeros(64)
     sc = np.zeros(64, dtype=kinds[0].dtype)
@@ -157,6 +163,7 @@ def run(net, A, E, tr, P, D, rec, opt, T, noisy, kinds):  # pragma: no cover - c
             ths[j] = tr.heading[g]
             cs[j], sn[j] = pr.heading(ths[j])
             ph[j] = 0
+            par[j] = 0
             cnt[j] = 0
             cf[j] = tr.coef[g, 0]
         if opt.track:
@@ -179,11 +186,13 @@ def run(net, A, E, tr, P, D, rec, opt, T, noisy, kinds):  # pragma: no cover - c
                     sums[g, ph[j]] += cnt[j]
                     cnt[j] = 0
                     ph[j] = p
+                    par[j] = p & 1
                     cf[j] = tr.coef[g, p]
                 if clap:
                     snd |= low
             # 1. the task's sensors at the current pose -> the input words
-            sense_lanes(xs, ys, cs, sn, m, t, snd, E, A.inputs, words, reading, vals, lbits, scratch, wscratch)
+            sense_lanes(xs, ys, cs, sn, m, t, snd, E, A.inputs, words, reading, vals, lbits, scratch, wscratch, tr, sel, c0, noisy,
+                        rec.on)
             if rec.on:
                 for j in range(m):
                     g = sel[c0 + j]
@@ -211,12 +220,13 @@ def run(net, A, E, tr, P, D, rec, opt, T, noisy, kinds):  # pragma: no cover - c
                     for i in range(N):
                         words[i] = new[i]
             else:
-                scheme_update(words, new, net, masks, buf, mt, pm, acc, opt.track, D, sel, c0, m, valid, t)
+                into = rec.readw[t] if rec.readw.shape[0] > 0 else acc  # (each step's reads, when recorded)
+                scheme_update(words, new, net, masks, buf, mt, pm, into, opt.track, D, sel, c0, m, valid, t)
             # 3. the output words -> the task's actuators, move, constraint and score (a task's own lane stage: noiseless)
             if noisy is not None:
-                default_move_lanes(xs, ys, ths, cs, sn, m, words, A.outputs, E, P, tr, sel, c0, t, ph, reading, lbits, outs, sc)
+                default_move_lanes(xs, ys, ths, cs, sn, m, words, A.outputs, E, P, tr, sel, c0, t, ph, par, reading, lbits, outs, sc)
             else:
-                move_lanes(xs, ys, ths, cs, sn, m, words, A.outputs, E, P, tr, sel, c0, t, ph, reading, lbits, outs, sc)
+                move_lanes(xs, ys, ths, cs, sn, m, words, A.outputs, E, P, tr, sel, c0, t, ph, par, reading, lbits, outs, sc)
             for j in range(pr.lanes(m)):  # (lanes >= m count too, harmlessly: a SIMD loop)
                 cnt[j] += sc[j]
             if opt.use_bound:
@@ -235,14 +245,16 @@ def run(net, A, E, tr, P, D, rec, opt, T, noisy, kinds):  # pragma: no cover - c
             if opt.use_bound and lb > opt.bound_total:
                 for j in range(m):
                     sums[sel[c0 + j], ph[j]] += cnt[j]
-                return sums, simulated, True
+                return sums, simulated, True, np.empty(0)
         for j in range(m):
             sums[sel[c0 + j], ph[j]] += cnt[j]
         if opt.track:
             pr.flush_reads(acc, kdeg, free, sel, c0, m, opt.reads)
         if rec.on:
             pr.record_final(rec.final, sel, c0, m, xs, ys, ths, cs, sn)
-    return sums, simulated, False
+    # the errors (sim.scoring.errors_from_sums bit for bit), here rather than in a call of their own from Python
+    errors = pr.errors_of_sums(sums, tr.coef) if tr.coef.shape[1] < 8 else np.empty(0)
+    return sums, simulated, False, errors
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -260,6 +272,11 @@ def drive_any(x, y, th, c, s, vl, vr, P):  # pragma: no cover - compiled
         a, chord, ch, sh, ca, sa = pr.pivot_constants(vl, vr, P.dt, P.wheel_base)
         return pr.move_cs(x, y, th, c, s, vl, vr, P.dt, a, chord, ch, sh, ca, sa, P.lo, P.hi)
     return pr.move_cs(x, y, th, c, s, vl, vr, P.dt, pv[k, 0], pv[k, 1], pv[k, 2], pv[k, 3], pv[k, 4], pv[k, 5], P.lo, P.hi)
+
+
+def _no_noise(offset, values, bits, E):
+    """The sensor noise of a task without any (its world's ``sensor_noise`` is 0): nothing."""
+    return None
 
 
 # ----------------------------------------------------------------------------- composition
@@ -326,7 +343,8 @@ def composed_kernel(parts, fields: tuple[str, ...], digest: str):
         memo: dict = {}
         module.__dict__.update({"np": np, "pr": pr, "FULL": FULL, "scheme_update": scheme_update, "drive_any": drive_any,
                                 "sense": compile_part(parts.sense, memo), "actuate": compile_part(parts.actuate, memo),
-                                "constrain": compile_part(parts.constrain, memo), "score": compile_part(parts.score, memo)})
+                                "constrain": compile_part(parts.constrain, memo), "score": compile_part(parts.score, memo),
+                                "noise": compile_part(parts.noise or _no_noise, memo)})
         exec(compile(source, str(path), "exec"), module.__dict__)
         for stage in ("sense_lanes", "move_lanes"):
             own = getattr(parts, stage)

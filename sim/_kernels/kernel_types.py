@@ -15,7 +15,7 @@ import numpy as np
 from sim.coupling import Coupling
 from sim.network import BooleanNetwork
 
-__all__ = ["BOUND_MARGIN", "KernelNetwork", "kernel_network", "Evaluation", "entry_point", "interruptible", "Record", "Options"]
+__all__ = ["BOUND_MARGIN", "KernelNetwork", "kernel_network", "Evaluation", "entry_point", "interruptible", "Options", "errors_of"]
 
 #: Margin of the early-rejection test: E values differing by less are treated as equal, far above
 #: float rounding (~1e-15) and far below any real difference of two mean errors over <= 10^4-step trials.
@@ -106,8 +106,15 @@ def interruptible(compiled, *args):
         raise
 
 
-Record = namedtuple("Record", ["on", "states", "pose", "sector", "sound", "left", "right", "score", "final", "readw"])
-Record.__doc__ = """What :func:`_run` records (``on``) into arrays of shape (n, T, ...) (empty when off); ``readw`` (T + 1, N,
-2**Kmax) uint64, under an update scheme with read tracking: the lanes that read each entry at each step (else empty)."""
 Options = namedtuple("Options", ["sel", "track", "reads", "use_bound", "lb_start", "bound_total"])
 Options.__doc__ = """Which trials (``sel``), read tracking into ``reads``, early rejection at ``bound_total``."""
+
+
+def errors_of(sums: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """:func:`sim.scoring.errors_from_sums`, bit for bit; compiled (:func:`sim._kernels.primitives.errors_of_sums`) for fewer than 8 phases."""
+    from sim._kernels.primitives import errors_of_sums
+    from sim.scoring import errors_from_sums
+
+    if 0 < coef.shape[1] < 8 and sums.shape == coef.shape and sums.dtype == np.int64 and coef.dtype == np.float64:
+        return errors_of_sums(sums, coef)
+    return errors_from_sums(sums, coef)

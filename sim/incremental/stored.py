@@ -22,7 +22,7 @@ from sim._kernels.primitives import FULL as _FULL
 from sim._kernels.update_kernel import draws_record
 from sim.coupling import Coupling
 from sim.incremental.lanes import BLOCK, lowest_lane
-from sim.kernel import KernelNetwork, _call
+from sim.kernel import KernelNetwork, record_steps
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
 
@@ -269,8 +269,8 @@ def record_stored(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, worl
         raise ParameterError(f"Incremental re-simulation handles at most {MAX_TRIALS} trials; got {n}.")
     asynchronous = batch.draws is not None and batch.draws.scheme.mode != "synchronous"
     readw = np.zeros((T + 1, N, kn.tables.shape[1]), dtype=np.uint64) if asynchronous else None
-    sums, _, _, _, rec, _ = _call(kn, batch, coupling, world, record=True, track=asynchronous, bound=None, step_reads=readw)
-    r_states, r_pose, _, _, _, _, r_score, _ = rec
+    sums, rec = record_steps(kn, batch, coupling, world, readw)
+    r_states, r_pose, r_score = rec.states, rec.pose, rec.score
     lanes = np.uint64(1) << np.arange(n, dtype=np.uint64)
     words = np.zeros((T + 1, N), dtype=np.uint64)
     words[0] = np.bitwise_or.reduce(batch.state0.astype(np.uint64).T * lanes, axis=1)

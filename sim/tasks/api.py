@@ -39,7 +39,7 @@ from sim.trials import TrialBatch, TrialSpec
 from sim.world import WorldConfig
 
 if TYPE_CHECKING:  # the compiled kernel (numba) is imported only by the runners that need it
-    from sim.kernel import Evaluation, KernelNetwork
+    from sim._kernels.kernel_types import Evaluation, KernelNetwork
 
 __all__ = ["Sensor", "Actuator", "Task", "register", "get_task", "task_class", "task_names", "task_table", "task_from_dict",
            "task_name_of", "task_source", "DEFAULT_TASK"]
@@ -81,7 +81,13 @@ class Task:
     DESCRIPTION: ClassVar[str] = ""
     COUPLING: ClassVar[type[CouplingBase]] = CouplingBase
     INCREMENTAL: ClassVar[bool] = False
-    """Whether :mod:`sim.incremental` (exact partial re-simulation) supports the task."""
+    """Whether :mod:`sim.incremental` (exact partial re-simulation) supports the task (written for the paper's physics:
+    ``clap-light`` only)."""
+    SCORES_AT_MOST_ONE: ClassVar[bool] = True
+    """Whether no step score exceeds 1 (every built-in score lies in [0, 1]): the assumption of early rejection, whose
+    lower bound of a candidate's error counts each step still to come as a score of at most 1.  A task whose scores
+    may exceed 1 sets it False, and the design then simulates its candidates to the end (the read-set shortcut holds
+    for every task).  The readable runner checks it at every step."""
     SUCCESS_ERROR: ClassVar[float] = 0.5
     """A campaign's run is *successful* when its median training and test errors are both below this (*assumed*:
     0.5 unless the task says otherwise; the paper's ``clap-light`` 0.25)."""
@@ -202,7 +208,7 @@ class Task:
 
     def kernel_network(self, net: BooleanNetwork) -> KernelNetwork:
         """``net`` in the kernel's form under this task's coupling (the clamped inputs are not free)."""
-        from sim.kernel import kernel_network
+        from sim._kernels.kernel_types import kernel_network
 
         return kernel_network(net, self.coupling)
 
@@ -220,6 +226,12 @@ class Task:
     ) -> Evaluation:
         """Phase score sums and errors (see :func:`sim.kernel.evaluate` for the parameters)."""
         raise NotImplementedError
+
+    def shortcuts(self) -> tuple[str, ...]:
+        """The exact shortcuts the design uses for this task: the read sets (always), early rejection (where
+        :attr:`SCORES_AT_MOST_ONE`) and partial re-simulation (where :attr:`INCREMENTAL`)."""
+        return (("read sets",) + (("early rejection",) if self.SCORES_AT_MOST_ONE else ())
+                + (("partial re-simulation",) if self.INCREMENTAL else ()))
 
     def hand_made(self) -> dict[str, Callable[..., BooleanNetwork]]:
         """The task's own hand-made controllers by name, each a function of a coupling of the task (None: the

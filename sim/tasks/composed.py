@@ -27,22 +27,23 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from logs.errors import ParameterError
+from sim._kernels.kernel_types import BOUND_MARGIN, Evaluation, Options, entry_point, errors_of, interruptible
 from sim.coupling import CouplingBase
 from sim.network import BooleanNetwork
 from sim.task_config import TaskConfig
 from sim.tasks.api import Task
-from sim.tasks.parts import LANE_STAGES, PART_NAMES, Parts, part_digest
+from sim.tasks.parts import LANE_STAGES, OPTIONAL_PARTS, PART_NAMES, Parts, part_digest
 from sim.trace import SensorTrace
 from sim.trials import TrialBatch, TrialSpec, make_trials
 from sim.world import WorldConfig
 
 if TYPE_CHECKING:
-    from sim.kernel import Evaluation, KernelNetwork
+    from sim._kernels.kernel_types import KernelNetwork
 
 __all__ = ["ComposedTask"]
 
 _KERNEL_SOURCES = ("_kernels/composed.py", "_kernels/primitives.py", "_kernels/update_kernel.py", "_kernels/simd_update.py",
-                   "_kernels/lane_masks.py", "world.py", "tasks/parts.py")
+                   "_kernels/lane_masks.py", "_kernels/clap_light_lanes.py", "world.py", "tasks/parts.py")
 
 
 @functools.lru_cache(maxsize=1)
@@ -86,6 +87,17 @@ def _selection(n: int) -> np.ndarray:
     return sel if sel is not None else _ALL.setdefault(n, np.arange(n, dtype=np.int64))
 
 
+def _complete(errors: np.ndarray, sums: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """The errors the kernel summed, or (8 or more phases: it sums none) :func:`~sim._kernels.kernel_types.errors_of` of its sums."""
+    return errors if errors.size == sums.shape[0] else errors_of(sums, coef)
+
+
+def _dropper(kept: dict, key):
+    """The weak references' callback that drops ``key``'s kept arguments (bound to the dict itself: at interpreter exit
+    the module's globals may already be gone when the last batches die)."""
+    return lambda _ref: kept.pop(key, None)
+
+
 def _contiguous(*records) -> bool:
     """Whether every array of the records is C-contiguous (the types the cached compiled entry was found for)."""
     return all(a.flags.c_contiguous for r in records for a in r if isinstance(a, np.ndarray))
@@ -97,11 +109,12 @@ def _no_record():
     from sim._kernels.composed import CRecord
 
     e3, e2 = np.zeros((0, 0, 0), dtype=np.uint8), np.zeros((0, 0), dtype=np.uint8)
-    return CRecord(False, e3, np.zeros((0, 0, 0)), e3, np.zeros((0, 0, 0)), e3, e2, np.zeros((0, 0)), np.zeros((0, 5)))
+    return CRecord(False, e3, np.zeros((0, 0, 0)), e3, np.zeros((0, 0, 0)), e3, e2, np.zeros((0, 0)), np.zeros((0, 5)), _NO_WORDS)
 
 
 _ALL: dict[int, np.ndarray] = {}
 _NO_READS = np.zeros((0, 0, 0), dtype=np.bool_)
+_NO_WORDS = np.zeros((0, 0, 0), dtype=np.uint64)
 _BINARY = (np.zeros(0, dtype=np.bool_), np.zeros(0, dtype=np.int64))  # the kernel's score and sum types of 0/1 scores
 _REAL = (np.zeros(0), np.zeros(0))  # of real ones
 
@@ -122,8 +135,9 @@ class ComposedTask(Task):
         if self.coupling is None:
             object.__setattr__(self, "coupling", self.COUPLING())
         super().__post_init__()
-        if self.world.sensor_noise > 0:
-            raise ParameterError(f"The task {self.NAME!r} has no sector sensor, so 'sensor_noise' must be 0; got {self.world.sensor_noise}.")
+        if self.world.sensor_noise > 0 and self.parts().noise is None:
+            raise ParameterError(f"The task {self.NAME!r} has no noisy sensor (no 'noise' part), so 'sensor_noise' must be 0; "
+                                 f"got {self.world.sensor_noise}.")
 
     # ------------------------------------------------------------------ what a subclass gives
     def parts(self) -> Parts:
@@ -158,8 +172,9 @@ class ComposedTask(Task):
     def kernel_digest(self) -> str:
         """What the compiled kernel depends on: the parts' code, the elements' names and the kernel's sources."""
         p = self.parts()
-        h = hashlib.sha256(part_digest([getattr(p, n) for n in PART_NAMES + LANE_STAGES if getattr(p, n) is not None]).encode())
-        h.update(repr([getattr(p, n) is None for n in LANE_STAGES]).encode())
+        optional = OPTIONAL_PARTS + LANE_STAGES
+        h = hashlib.sha256(part_digest([getattr(p, n) for n in PART_NAMES + optional if getattr(p, n) is not None]).encode())
+        h.update(repr([getattr(p, n) is None for n in optional]).encode())
         h.update(repr(tuple(self._values())).encode())
         h.update(_kernel_sources_digest().encode())
         return h.hexdigest()
@@ -174,7 +189,7 @@ class ComposedTask(Task):
         kernel, cls = composed_kernel(self.parts(), tuple(values), self.kernel_digest())
         cp = self.coupling
         wires = Wires(np.array(cp.input_nodes, dtype=np.int64), np.array(cp.output_nodes, dtype=np.int64))
-        return kernel, cls(**values), wires, pr.physics(self.world, walls=False, noisy=self.world.actuator_noise > 0.0)
+        return kernel, cls(**values), wires, pr.physics(self.world, walls=False)
 
     def elements_record(self):
         """``E``: the named tuple of :meth:`world_values` and :meth:`element_values` the parts read."""
@@ -190,7 +205,7 @@ class ComposedTask(Task):
         before); when that fails, compile each part alone with the types the kernel gives it, to name the one at
         fault.  A failure is one :class:`~logs.errors.ParameterError` line naming the task (``source``: its file),
         the part and numba's reason."""
-        from sim.kernel import kernel_network
+        from sim._kernels.kernel_types import kernel_network
         from sim.network import random_network
 
         where = source or type(self).__module__
@@ -236,71 +251,95 @@ class ComposedTask(Task):
         """:func:`sim.trials.make_trials` of :attr:`trials`, the start drawn again until :meth:`is_free`."""
         return make_trials(n, self.trials, n_nodes, seed, free=self.is_free)
 
-    def _kernel_call(self, kn, batch: TrialBatch, *, record: bool, track: bool, bound: float | None,
-                     trials: np.ndarray | None = None, known_lb: float = 0.0):
-        from sim._kernels.kernel_types import interruptible
-
-        kernel, E, A, P = self._composition
-        plain = not record and not track and bound is None and trials is None and known_lb == 0.0 and batch.draws is None
-        if plain:  # an evaluation loop calls with the same network and batch objects: their arguments are kept (up to 8
-            # sets per task object, checked by identity; the arrays are the network's and the batch's own, edited in place)
-            last = self.__dict__.setdefault("_plain", {}).get((id(kn), id(batch)))
-            if last is not None and last[0]() is kn and last[1]() is batch:
-                sums, simulated, rejected = interruptible(last[2], *last[3])
-                return sums, simulated, rejected, _NO_READS, last[3][6]
+    def _keep(self, kept: dict, key: tuple, kn, batch: TrialBatch) -> tuple:
+        """The arguments of the kernel that depend only on the network and the batch objects, kept by identity (up to 8
+        sets per task object: an evaluation loop calls with the same objects every time, their arrays edited in place;
+        a network's or batch's death drops its set, so no arrays outlive them here)."""
         from sim._kernels import primitives as pr
-        from sim._kernels.composed import CRecord
-        from sim._kernels.kernel_types import entry_point
         from sim._kernels.update_kernel import draws_record
-        from sim.kernel import BOUND_MARGIN, Options
-        n, T, N = batch.n, batch.steps, kn.n
-        d = batch.draws
+
+        N, d = kn.n, batch.draws
         if d is not None and (d.order.size and d.order.shape[2] != N or d.flips.size and d.scheme.per_node and d.flips.shape[2] != N):
             raise ParameterError(f"The batch's update draws are for {d.order.shape[2] or d.flips.shape[2]} nodes; the network has {N}.")
+        kernel, E, A, P = self._composition
+        net_rec, trial_rec = pr.net_arrays(kn), pr.trial_arrays(batch)
+        fast = d is None and _contiguous(net_rec, trial_rec)  # (the types of the compiled entry found once: _entry)
+        if len(kept) >= 8:
+            kept.clear()
+        drop = _dropper(kept, key)
+        hit = (weakref.ref(kn, drop), weakref.ref(batch, drop), None, None,
+               (net_rec, A, E, trial_rec, P, None if d is None else draws_record(d)), fast)
+        kept[key] = hit
+        return hit
+
+    def _kernel_call(self, kn, batch: TrialBatch, *, record: bool, track: bool, bound: float | None,
+                     trials: np.ndarray | None = None, known_lb: float = 0.0, step_reads: np.ndarray | None = None):
+        """``(sums, simulated, rejected, reads, record, errors)`` of one kernel call (``errors`` empty when the call stopped
+        early or the trials have 8 phases or more; ``record`` None for a plain evaluation).  ``step_reads``
+        (T + 1, N, 2**Kmax) uint64, with ``record`` and an update scheme: filled with each step's reads."""
+        key = (id(kn), id(batch))
+        kept = self.__dict__.get("_kept")
+        if kept is None:
+            kept = self.__dict__["_kept"] = {}
+        hit = kept.get(key)
+        if hit is None or hit[0]() is not kn or hit[1]() is not batch:
+            hit = self._keep(kept, key, kn, batch)
+        plain = not record and not track and bound is None and trials is None and known_lb == 0.0
+        if plain and hit[3] is not None:
+            sums, simulated, rejected, errors = interruptible(hit[2], *hit[3])
+            return sums, simulated, rejected, _NO_READS, None, errors
+        from sim._kernels.composed import CRecord
+
+        n, T, N = batch.n, batch.steps, kn.n
+        kernel, _, _, P = self._composition
         if record:
             cp = self.coupling
             M, O, V = len(cp.input_nodes), len(cp.output_nodes), self.parts().n_values
             rec = CRecord(True, np.zeros((n, T, N), dtype=np.uint8), np.zeros((n, T, 5)), np.zeros((n, T, M), dtype=np.uint8),
                           np.zeros((n, T, V)), np.zeros((n, T, O), dtype=np.uint8), np.zeros((n, T), dtype=np.uint8), np.zeros((n, T)),
-                          np.zeros((n, 5)))
+                          np.zeros((n, 5)), _NO_WORDS if step_reads is None else step_reads)
         else:
             rec = _no_record()
         reads = np.zeros((n, *kn.tables.shape), dtype=np.bool_) if track else _NO_READS
         sel = _selection(n) if trials is None else np.ascontiguousarray(trials, dtype=np.int64)
         opt = Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n)
-        net_rec, trial_rec = pr.net_arrays(kn), pr.trial_arrays(batch)
-        args = (net_rec, A, E, trial_rec, P, None if d is None else draws_record(d), rec, opt, T, True if P.noisy else None,
-                _BINARY if self.score_dtype == "u1" else _REAL)
-        if d is None and not record and _contiguous(net_rec, trial_rec):
+        args = (*hit[4], rec, opt, T, True if P.noisy else None, _BINARY if self.score_dtype == "u1" else _REAL)
+        if hit[5] and not record:
             # the compiled entry of these argument types, found once: numba's type dispatch of the records was about
-            # 10 % of an evaluation of 30 paper trials (the same shortcut as sim.kernel's)
+            # 10 % of an evaluation of 30 paper trials
             entry = self.__dict__.get("_entry")
             if entry is None:
                 entry = self.__dict__["_entry"] = entry_point(kernel, args)
             if plain:
-                kept = self.__dict__.setdefault("_plain", {})
-                if len(kept) >= 8:
-                    kept.clear()
-                kept[(id(kn), id(batch))] = (weakref.ref(kn), weakref.ref(batch), entry, args)
-            sums, simulated, rejected = interruptible(entry, *args)
+                kept[key] = (*hit[:2], entry, args, *hit[4:])
+            sums, simulated, rejected, errors = interruptible(entry, *args)
         else:
-            sums, simulated, rejected = interruptible(kernel, *args)
-        return sums, simulated, rejected, reads, rec
+            sums, simulated, rejected, errors = interruptible(kernel, *args)
+        return sums, simulated, rejected, reads, rec, errors
+
+    def compiled_evaluation(self, kn, batch: TrialBatch):
+        """A call of no arguments that runs the compiled kernel's whole-batch evaluation of ``kn`` (a synchronous
+        ``batch``, contiguous arrays) and gives ``(sums, simulated, rejected, errors)``: the compiled entry and the
+        arguments found once (``bnrobot bench`` times the kernel alone with it)."""
+        self._kernel_call(kn, batch, record=False, track=False, bound=None)
+        hit = self.__dict__["_kept"].get((id(kn), id(batch)))
+        if hit is None or hit[3] is None:
+            raise ParameterError("The 'batch' parameter must be synchronous (no update draws) for a compiled evaluation.")
+        entry, args = hit[2], hit[3]
+        return lambda: entry(*args)
 
     def simulate(self, net: BooleanNetwork, specs: Sequence[TrialSpec] | TrialBatch, *, update=None) -> SensorTrace:
         """Every trial with the composed kernel, everything recorded (``update``: the network's update scheme, for a
         list of specs; a batch carries its own)."""
         batch = specs if isinstance(specs, TrialBatch) else self.batch(specs, net.n, update)
         kn = self.kernel_network(net)
-        from sim.kernel import errors_of
-
-        sums, _, _, _, r = self._kernel_call(kn, batch, record=True, track=False, bound=None)
+        sums, _, _, _, r, errors = self._kernel_call(kn, batch, record=True, track=False, bound=None)
         n, T = batch.n, batch.steps
         O = r.outs.shape[2]
         left = np.ascontiguousarray(r.outs[..., 0]) if O else np.zeros((n, T), dtype=np.uint8)
         right = np.ascontiguousarray(r.outs[..., 1]) if O > 1 else np.zeros((n, T), dtype=np.uint8)
         return SensorTrace(r.states, np.ascontiguousarray(r.pose[..., :3]), np.zeros((n, T), dtype=np.uint8), r.clap, left, right,
-                           r.score, np.ascontiguousarray(r.final[:, :3]), errors_of(sums, batch.coef), r.bits,
+                           r.score, np.ascontiguousarray(r.final[:, :3]), _complete(errors, sums, batch.coef), r.bits,
                            r.values if r.values.shape[2] else None)
 
     def evaluate(
@@ -308,13 +347,9 @@ class ComposedTask(Task):
         trials: np.ndarray | None = None, known_lb: float = 0.0,
     ) -> Evaluation:
         """Phase score sums and errors, with read tracking and early rejection as :func:`sim.kernel.evaluate`."""
-        from sim.kernel import Evaluation
-
-        sums, simulated, rejected, reads, _ = self._kernel_call(kn, batch, record=False, track=track_reads, bound=bound,
-                                                                 trials=trials, known_lb=known_lb)
-        from sim.kernel import errors_of
-
-        errors = None if (rejected or trials is not None) else errors_of(sums, batch.coef)
+        sums, simulated, rejected, reads, _, errors = self._kernel_call(kn, batch, record=False, track=track_reads, bound=bound,
+                                                                        trials=trials, known_lb=known_lb)
+        errors = None if (rejected or trials is not None) else _complete(errors, sums, batch.coef)
         return Evaluation(errors, sums, reads if track_reads else None, bool(rejected), int(simulated))
 
     def reference(self, net: BooleanNetwork, specs: Sequence[TrialSpec], *, update=None) -> SensorTrace:

@@ -23,6 +23,14 @@ floating-point operations in the same order, so they agree bit for bit.
     The step's score: ``(x, y)`` before the move, ``(nx, ny)`` after it, ``reading`` and ``bits`` from
     ``sense`` at this step, ``phase`` the trial's phase (0 before its first clap, 1 after it, ...).
 
+One optional part, for a task whose sensors can be noisy (the world's ``sensor_noise`` > 0):
+
+``noise(offset, values, bits, E) -> None``
+    Called after ``sense`` in a noisy world with the trial's draw for the step, ``offset`` (-1, 0 or +1: with
+    probability ``sensor_noise`` a reading replaced by its neighbour on the side drawn, else 0); it edits
+    ``values`` and ``bits`` in place (the paper's task shifts the light sector, then encodes it again).  A task
+    without it refuses a ``sensor_noise`` above 0.
+
 ``E`` is the task's *elements* record (:meth:`sim.tasks.composed.ComposedTask.element_values`): a named tuple of
 numbers and arrays, built once, that the parts read (``E.light_x``, ``E.boxes``, ...).
 """
@@ -39,10 +47,12 @@ import numpy as np
 
 from logs.errors import ParameterError
 
-__all__ = ["Parts", "PART_NAMES", "LANE_STAGES", "binary_wheels", "arena_walls", "compile_part", "part_digest"]
+__all__ = ["Parts", "PART_NAMES", "OPTIONAL_PARTS", "LANE_STAGES", "binary_wheels", "arena_walls", "compile_part", "part_digest"]
 
 PART_NAMES: tuple[str, ...] = ("sense", "actuate", "constrain", "score")
 """The functions a composed task supplies, in the order a step calls them."""
+OPTIONAL_PARTS: tuple[str, ...] = ("noise",)
+"""The parts a task may leave out: ``noise`` (its sensors' noise; without it the world must be noiseless there)."""
 LANE_STAGES: tuple[str, ...] = ("sense_lanes", "move_lanes")
 """The optional lane-level forms of the parts a task may give for speed (the kernel only; the reference runner
 always calls the four parts)."""
@@ -58,17 +68,20 @@ class Parts:
     score: Callable
     n_values: int = 0
     """How many continuous readings ``sense`` writes into ``values`` per step (recorded with the bits)."""
+    noise: Callable | None = None
+    """Optional: the sensors' noise (see the module docstring); without it the task refuses a noisy sensor."""
     sense_lanes: Callable | None = None
-    """Optional, for speed: ``sense`` for all lanes of a 64-trial block at once (see :mod:`sim._kernels.composed`'s
-    ``default_sense_lanes``, which the kernel uses without it).  It must give what ``sense`` gives, bit for bit."""
+    """Optional, for speed: ``sense`` (and ``noise``, in a noisy world) for all lanes of a 64-trial block at once (see
+    :mod:`sim._kernels.composed`'s ``default_sense_lanes``, which the kernel uses without it).  It must give what
+    ``sense`` gives, bit for bit."""
     move_lanes: Callable | None = None
     """Optional, for speed: ``actuate``, the move, ``constrain`` and ``score`` for all lanes at once in a noiseless
     world (``default_move_lanes`` otherwise).  It must give what the four parts give, bit for bit."""
 
     def __post_init__(self) -> None:
-        for name in PART_NAMES + LANE_STAGES:
+        for name in PART_NAMES + OPTIONAL_PARTS + LANE_STAGES:
             fn = getattr(self, name)
-            if fn is None and name in LANE_STAGES:
+            if fn is None and name not in PART_NAMES:
                 continue
             if not isinstance(fn, types.FunctionType):
                 raise ParameterError(f"The task part {name!r} must be a plain Python function; got {type(fn).__name__}.")

@@ -6,7 +6,7 @@ every built-in task).  Each step of a trial:
 
 1. its perturbation, if this is the step (the heading turned), and whether it hears a clap (its phase moves on
    after a clap step);
-2. ``sense`` at the pose: the input bits and readings;
+2. ``sense`` at the pose: the input bits and readings (then ``noise`` with the trial's draw, in a noisy world);
 3. the network's update with the input nodes clamped to the bits (:meth:`sim.network.BooleanNetwork.step`, or
    the update scheme's :func:`sim.update.scheme_step` with the trial's draws);
 4. ``actuate`` of the output nodes' bits (times the trial's wheel-speed factors under actuator noise), the move
@@ -19,6 +19,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from logs.errors import ParameterError
 from sim.network import BooleanNetwork
 from sim.scoring import errors_from_sums
 from sim.trace import SensorTrace
@@ -54,9 +55,10 @@ def run_reference(task, net: BooleanNetwork, specs: Sequence[TrialSpec], *, upda
     batch = task.batch(specs, N, update)
     sums = np.zeros(batch.coef.shape)
     inf = float("inf")
+    binary = task.score_dtype == "u1"
     for j, spec in enumerate(specs):
         spec.check(N, T)
-        _, factor = noise_arrays(spec.noise_seed, T, w)
+        offset, factor = noise_arrays(spec.noise_seed, T, w)
         x, y, theta = spec.x, spec.y, spec.heading
         c, s = heading_vector(theta)
         state = np.array(spec.state0, dtype=bool)
@@ -71,6 +73,8 @@ def run_reference(task, net: BooleanNetwork, specs: Sequence[TrialSpec], *, upda
             phase, clap = _phase(spec.claps, t)
             pose[j, t - 1] = (x, y, theta)
             reading = float(parts.sense(x, y, c, s, t, clap, E, values, bits))
+            if w.noisy and parts.noise is not None:
+                parts.noise(int(offset[t - 1]), values, bits, E)
             bits_rec[j, t - 1] = bits[:M]
             values_rec[j, t - 1] = values[:V]
             clap_rec[j, t - 1] = clap
@@ -85,6 +89,13 @@ def run_reference(task, net: BooleanNetwork, specs: Sequence[TrialSpec], *, upda
             nx, ny, theta, c, s = move_cs(x, y, theta, c, s, vl, vr, w.dt, *pc, -inf, inf)
             x1, y1, blocked = parts.constrain(x, y, nx, ny, E)
             st = float(parts.score(x, y, x1, y1, outs, reading, bits, bool(blocked), phase, E))
+            if binary and st != 0.0 and st != 1.0:
+                raise ParameterError(f"The task {task.NAME!r} stores its scores as 0/1 (score_dtype 'u1'), but its score part "
+                                     f"gave {st!r} at step {t} of trial {j}; give the task a score_dtype of '<f8'.")
+            if st > 1.0 and task.SCORES_AT_MOST_ONE:
+                raise ParameterError(f"The task {task.NAME!r} says its scores are at most 1 (SCORES_AT_MOST_ONE, early "
+                                     f"rejection's assumption), but its score part gave {st!r} at step {t} of trial {j}; "
+                                     f"set SCORES_AT_MOST_ONE = False.")
             x, y = x1, y1
             states[j, t - 1] = state
             outs_rec[j, t - 1] = outs[:O]

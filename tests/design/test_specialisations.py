@@ -24,7 +24,7 @@ task = TaskConfig(steps=80, clap_range=(30, 50))
 specs = make_trials(3, task, net.n, 5)
 K.simulate(net, specs, task=task)                             # a recording's
 K.evaluate(K.kernel_network(net, Coupling()), batch_of(specs, 80, WorldConfig(), 0.5, net.n), Coupling(), WorldConfig())
-print(len(K._run.signatures))
+print(len(K.paper_task()._composition[0].signatures))
 """
 
 

@@ -331,12 +331,13 @@ def test_evaluate_keeps_no_batch_alive():
     kn = kernel_network(random_network(20, 3, rng=3), coupling)
     batch = batch_of(make_trials(10, task, 20, 3), 20, world, 0.5, 20)
     evaluate(kn, batch, coupling, world)
-    assert any(e[1]() is batch for e in kernel._ENTRIES.values())
+    kept = kernel.paper_task(coupling, world).__dict__["_kept"]
+    assert any(e[1]() is batch for e in kept.values())
     gone = weakref.ref(batch.x)
     del batch
     gc.collect()
     assert gone() is None  # the batch's arrays were not kept by the cache
-    assert all(e[1]() is not None for e in kernel._ENTRIES.values())
+    assert all(e[1]() is not None for e in kept.values())
 
 
 def test_evaluate_sees_tables_edited_in_place_between_calls():
@@ -367,17 +368,18 @@ def test_the_cache_callbacks_survive_the_module_globals(monkeypatch):
     import sys
 
     from sim import kernel
+    from sim.tasks import composed
 
     task = TaskConfig(steps=20, clap_range=(5, 10))
     coupling, world = Coupling(), WorldConfig()
     kn = kernel_network(random_network(20, 3, rng=5), coupling)
     batch = batch_of(make_trials(4, task, 20, 5), 20, world, 0.5, 20)
     evaluate(kn, batch, coupling, world)
-    entries = kernel._ENTRIES
+    entries = kernel.paper_task(coupling, world).__dict__["_kept"]
     assert any(e[1]() is batch for e in entries.values())
     raised = []
     monkeypatch.setattr(sys, "unraisablehook", raised.append)
-    monkeypatch.setattr(kernel, "_ENTRIES", None)  # as at interpreter exit
+    monkeypatch.setattr(composed, "_dropper", None)  # as at interpreter exit
     del batch
     gc.collect()
     assert raised == []

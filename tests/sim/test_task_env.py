@@ -16,16 +16,23 @@ BASE = get_task("phototaxis-obstacles")
 TASK = BASE.replace(trials=BASE.trials.replace(steps=120))
 
 
-@pytest.mark.parametrize("which", ["avoider", "random, roles moved, actuator noise"])
+@pytest.mark.parametrize("which", ["avoider", "random, roles moved, actuator noise", "the paper's task, both noises"])
 def test_task_env_driven_by_a_network_is_the_reference_step_by_step(which):
+    from sim.tasks.runner import run_reference
+
     if which == "avoider":
         net, task = phototaxis_avoider(), TASK
-    else:
+    elif which.startswith("random"):
         c = LightProxCoupling(nodes=((11, 2, 7, 0), (5, 9), (3,), (12,)))
         net, task = random_network(14, 3, rng=9), TASK.replace(coupling=c, world=WorldConfig(actuator_noise=0.2))
+    else:
+        paper = get_task("clap-light")
+        net = random_network(20, 3, rng=9)
+        task = paper.replace(world=WorldConfig(sensor_noise=0.3, actuator_noise=0.2),
+                             trials=paper.trials.replace(steps=120, clap_range=(40, 80)))
     cp = task.coupling
     specs = task.make_trials(3, net.n, 4)
-    want = task.reference(net, specs)
+    want = run_reference(task, net, specs)  # (the parts' readable runner)
     env = TaskEnv(task=task, n_nodes=net.n)
     for j, spec in enumerate(specs):
         obs, info = env.reset(options={"trial": spec})
@@ -62,7 +69,7 @@ def test_task_env_defaults_checker_make_and_bad_input():
     with pytest.raises(ParameterError, match=r"must be the wheel commands \(left, right\), each 0 or 1; got \[1, 2\]"):
         env.step([1, 2])
     with pytest.raises(ParameterError, match=r"The 'task' parameter must be a task given by its parts \(a ComposedTask\) "
-                                             r"or its name; got ClapLight\."):
-        TaskEnv(task="clap-light")
+                                             r"or its name; got WorldConfig\."):
+        TaskEnv(task=WorldConfig())
     with pytest.raises(ParameterError, match="The 'task' parameter must be one of"):
         TaskEnv(task="maze")

@@ -1,6 +1,7 @@
 """The composed tasks (sim.tasks.composed): for every one, the compiled kernel equals the readable runner bit for bit
 (random networks and roles, noise, perturbation, every update scheme, across the 64-trial word), the read-set
-shortcut and early rejection are exact; the obstacles task records what its former kernel recorded; a task written
+shortcut and early rejection are exact; the paper's task and the obstacles task record what their former kernels
+recorded; a task written
 in a file of its own compiles, is cached by its code, and its faults are named."""
 
 import subprocess
@@ -24,11 +25,13 @@ DATA = Path(__file__).resolve().parents[2] / "data"
 
 def small(name, steps=120, **trials):
     t = get_task(name)
+    if t.trials.n_claps and "clap_range" not in trials:  # (the paper's claps, within the shorter trials)
+        trials["clap_range"] = (steps // 3, 2 * steps // 3)
     return t.with_trials(t.trials.replace(steps=steps, **trials))
 
 
-def test_the_non_paper_tasks_are_composed():
-    assert COMPOSED == ["obstacles", "phototaxis-obstacles"]
+def test_every_built_in_task_is_composed():
+    assert COMPOSED == ["clap-light", "obstacles", "phototaxis-obstacles"]
 
 
 # ----------------------------------------------------------------------------- kernel = reference, for every task
@@ -53,7 +56,8 @@ def test_kernel_equals_reference_random_networks(name, seed):
     specs = t.make_trials(5, n_nodes, seed)
     ref, ker = t.reference(net, specs), t.simulate(net, specs)
     assert ref.equals(ker)
-    assert ker.sensors.shape == (5, 100, len(t.coupling.input_nodes))
+    if name != "clap-light":  # (the paper's trace records the sector and the sound instead)
+        assert ker.sensors.shape == (5, 100, len(t.coupling.input_nodes))
 
 
 @pytest.mark.parametrize("name", COMPOSED)
@@ -179,11 +183,11 @@ class North(ComposedTask):
 '''
 
 
-def _load(tmp_path, name, **kw):
+def _load(tmp_path, name, extra="", **kw):
     import importlib.util
 
     p = tmp_path / f"{name}.py"
-    p.write_text(TASK_FILE.format(**{"limit": 0.8, "kind": name, "op": "or", **kw}))
+    p.write_text(TASK_FILE.format(**{"limit": 0.8, "kind": name, "op": "or", **kw}) + extra)
     spec = importlib.util.spec_from_file_location(f"composed_test_{name}", p)
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod
@@ -290,27 +294,40 @@ def test_compile_part_compiles_the_functions_a_part_calls_by_name():
 
 
 # ----------------------------------------------------------------------------- the paper's task through the parts
-@pytest.mark.parametrize("noise", [0.0, 0.15])
-def test_the_paper_task_through_its_parts_records_what_the_paper_kernel_records(noise):
-    from sim.tasks.clap_light_parts import ComposedClapLight
+@pytest.mark.parametrize("sensor, actuator", [(0.0, 0.0), (0.2, 0.15)])
+def test_the_paper_task_through_its_parts_records_what_its_reference_records(sensor, actuator):
+    """``clap-light`` is composed from its parts: its kernel equals the paper's readable reference (written apart
+    from the parts) and the parts' own readable runner, with sensor and actuator noise, across a 64-trial block."""
+    from sim.reference import run_reference
 
     paper = get_task("clap-light")
-    paper = paper.replace(world=WorldConfig(actuator_noise=noise),
+    paper = paper.replace(world=WorldConfig(sensor_noise=sensor, actuator_noise=actuator),
                           trials=paper.trials.replace(steps=200, clap_range=(80, 120), start_state="random"))
-    composed = ComposedClapLight(world=paper.world, trials=paper.trials)
     net = random_network(20, 3, rng=5)
     specs = paper.make_trials(70, 20, 4)  # more than one 64-trial block
-    a, b = paper.simulate(net, specs), composed.simulate(net, specs)
-    for f in ("states", "pose", "sound", "left", "right", "score", "final_pose", "errors"):
-        assert np.array_equal(getattr(a, f), getattr(b, f)), f
-    assert composed.reference(net, specs[:3]).equals(composed.simulate(net, specs[:3]))
+    a = paper.simulate(net, specs)
+    assert a.equals(run_reference(net, specs, coupling=paper.coupling, world=paper.world, task=paper.trials))
+    assert paper.composed_reference(net, specs[:3]).equals(paper.simulate(net, specs[:3]))
     kn, batch = paper.kernel_network(net), paper.batch(specs, 20)
-    ea, eb = paper.evaluate(kn, batch, track_reads=True), composed.evaluate(kn, batch, track_reads=True)
-    assert np.array_equal(ea.errors, eb.errors) and np.array_equal(ea.sums, eb.sums) and np.array_equal(ea.reads, eb.reads)
-    assert np.array_equal(paper.evaluate(kn, batch).errors, composed.evaluate(kn, batch).errors)  # the kept arguments
-    bound = float(np.mean(ea.errors)) - 0.05
-    ra, rb = paper.evaluate(kn, batch, bound=bound), composed.evaluate(kn, batch, bound=bound)
-    assert ra.rejected and rb.rejected and ra.steps_simulated == rb.steps_simulated
+    ev = paper.evaluate(kn, batch, track_reads=True)
+    assert np.array_equal(ev.errors, a.errors)
+    bound = float(np.mean(ev.errors)) - 0.05
+    rejected = paper.evaluate(kn, batch, bound=bound)
+    assert rejected.rejected and rejected.steps_simulated < 70 * 200
+
+
+def test_the_former_paper_kernel_of_the_bench_gives_the_same_errors():
+    """The bench's frozen baseline (benchmarks.former_kernel) and the composed kernel agree, noiseless and noisy."""
+    from benchmarks.former_kernel import former_evaluator
+
+    for world in (WorldConfig(), WorldConfig(sensor_noise=0.2, actuator_noise=0.1)):
+        paper = get_task("clap-light").replace(world=world)
+        paper = paper.with_trials(paper.trials.replace(steps=150, clap_range=(50, 90)))
+        net = random_network(20, 3, rng=8)
+        kn, batch = paper.kernel_network(net), paper.batch(paper.make_trials(20, 20, 8), 20)
+        sums, errors = former_evaluator(kn, batch, paper.coupling, paper.world)()
+        ev = paper.evaluate(kn, batch)
+        assert np.array_equal(sums, ev.sums) and np.array_equal(errors, ev.errors)
 
 
 def test_kept_arguments_follow_a_network_edited_in_place():
@@ -330,3 +347,51 @@ def _flip_node(net, i):
     for r in range(1 << len(net.regulators[i])):
         net = net.flipped(i, r)
     return net
+
+
+DOUBLED = """
+
+def score2(x, y, nx, ny, outs, reading, bits, blocked, phase, E):
+    return 2.0 * score(x, y, nx, ny, outs, reading, bits, blocked, phase, E)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Doubled(North):
+    @property
+    def score_dtype(self):
+        return "<f8"
+
+    def parts(self):
+        return Parts(sense=sense, actuate=binary_wheels, constrain=arena_walls, score=score2, n_values=1)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Free(Doubled):
+    SCORES_AT_MOST_ONE: ClassVar[bool] = False
+"""
+
+
+def test_a_task_whose_scores_exceed_one_says_so_and_designs_without_early_rejection(tmp_path):
+    """Early rejection bounds a candidate's error by counting every step to come as a score of at most 1: a task whose
+    score may exceed 1 must say so (the readable runner refuses it otherwise), and its design then simulates every
+    candidate to the end."""
+    from design.evaluator import EVALUATED, FlipEvaluator
+
+    mod = _load(tmp_path, "twice", extra=DOUBLED)
+    net = random_network(6, 2, rng=3)
+    specs = mod.Doubled().make_trials(3, 6, 1)
+    as_bits = type("AsBits", (mod.Doubled,), {"score_dtype": "u1"})
+    with pytest.raises(ParameterError, match=r"stores its scores as 0/1 \(score_dtype 'u1'\), but its score part gave 2\.0"):
+        as_bits().reference(net, specs)
+    with pytest.raises(ParameterError, match=r"says its scores are at most 1 .* gave 2\.0 at step \d+ of trial 0; set "
+                                             r"SCORES_AT_MOST_ONE = False"):
+        mod.Doubled().reference(net, specs)
+    free = mod.Free()
+    assert free.shortcuts() == ("read sets",) and mod.North().shortcuts() == ("read sets", "early rejection")
+    assert free.reference(net, specs).equals(free.simulate(net, specs))
+    kn, batch = free.kernel_network(net), free.batch(specs, 6)
+    ev = FlipEvaluator(kn, free.coupling, free.world, task=free)
+    ev.set_batch(batch)
+    i = int(kn.free[0])
+    status, err = ev.propose_rewire(i, 0, int(kn.regs[i, 0]), threshold=-1.0)  # (a bound no error meets)
+    assert status == EVALUATED and err == free.simulate(net, specs).errors.mean()  # never rejected early
