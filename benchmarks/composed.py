@@ -4,7 +4,8 @@ The registered ``clap-light`` (:class:`sim.tasks.ClapLight`, with its lane stage
 paper's task's former kernel is kept frozen as the baseline (:mod:`benchmarks.former_kernel`).  Both evaluate the
 same networks on the same batch, alternately, in one process, each through its compiled entry with its arguments
 found once (the kernels alone; the Python of a call is timed in docs/performance.md): the row is the ratio of their
-rates (target: the composed kernel at >= 95 % of the former).  Beside it, the rates of the two other composed tasks.
+rates (target: the composed kernel at >= 95 % of the former).  Beside it, the rates of the two other composed tasks,
+and (:func:`bench_composed_design`) the same design run with the evaluator's full evaluations in either kernel.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import numpy as np
 
 from benchmarks.suite import _best
 
-__all__ = ["bench_composed"]
+__all__ = ["bench_composed", "bench_composed_design"]
 
 
 def bench_composed(*, trials: int = 30, steps: int = 1000, rounds: int = 5, repeat: int = 10, seeds=(11, 12, 13)) -> dict:
@@ -52,3 +53,35 @@ def bench_composed(*, trials: int = 30, steps: int = 1000, rounds: int = 5, repe
         t.evaluate(ks[0], b)
         out[f"{name}_steps_per_s"] = n / _best(lambda: [t.evaluate(kn, b) for kn in ks], max(2, repeat // 3))
     return out
+
+
+def bench_composed_design(iterations: tuple[int, int] = (5000, 20000), *, seed: int = 1, repeat: int = 3) -> dict:
+    """One design run of the paper's schedule with its full evaluations in the composed kernel and in the former one
+    (:func:`benchmarks.former_kernel.former_evaluate` in place of :func:`sim.kernel.evaluate` in the evaluator),
+    alternated, best of ``repeat`` each (this thread's CPU time); both runs must end at the same error."""
+    import time
+    from unittest import mock
+
+    import design.evaluator
+    from benchmarks.former_kernel import former_evaluate
+    from design.config import DesignConfig, paper_schedule
+    from design.descent import run_descent
+
+    cfg = DesignConfig(schedule=paper_schedule(iterations))
+    small = DesignConfig(schedule=paper_schedule((20, 20)))
+    run_descent(small, seed)
+    with mock.patch.object(design.evaluator, "evaluate", former_evaluate):
+        run_descent(small, seed)  # (compile or load both)
+    best = {"former": np.inf, "composed": np.inf}
+    errors = {}
+    for _ in range(max(1, repeat)):
+        for name in ("former", "composed"):
+            with mock.patch.object(design.evaluator, "evaluate", former_evaluate if name == "former" else design.evaluator.evaluate):
+                t = time.thread_time()
+                res = run_descent(cfg, seed)
+                best[name] = min(best[name], time.thread_time() - t)
+            errors[name] = float(res.error)
+    if errors["former"] != errors["composed"]:
+        raise AssertionError(f"the two design runs ended at different errors: {errors}")
+    return {"iterations": sum(iterations), "former_design_seconds": best["former"], "composed_design_seconds": best["composed"],
+            "composed_over_former": best["former"] / best["composed"], "final_error": errors["composed"]}

@@ -14,11 +14,11 @@ import numba
 import numpy as np
 
 from sim._kernels import primitives as pr
-from sim._kernels.kernel_types import Options, entry_point
+from sim._kernels.kernel_types import BOUND_MARGIN, Evaluation, Options, entry_point, errors_of
 from sim._kernels.primitives import FULL
 from sim._kernels.update_kernel import scheme_update
 
-__all__ = ["former_evaluator"]
+__all__ = ["former_evaluator", "former_evaluate"]
 
 Record = namedtuple("Record", ["on", "states", "pose", "sector", "sound", "left", "right", "score", "final", "readw"])
 
@@ -207,3 +207,21 @@ def former_evaluator(kn, batch, coupling, world):
         return sums, errors
 
     return call
+
+
+def former_evaluate(kn, batch, coupling, world, *, track_reads=False, bound=None, trials=None, known_lb=0.0):
+    """:func:`sim.kernel.evaluate` as the former kernel ran it (a synchronous batch): read tracking, early rejection and
+    trial subsets, the records built per call (its per-call Python was a few microseconds less than this; see
+    docs/performance.md)."""
+    P, W = pr.physics(world), pr.wiring(coupling)
+    n = batch.n
+    reads = np.zeros((n, *kn.tables.shape), dtype=np.bool_) if track_reads else _NO_READS
+    sel = np.arange(n, dtype=np.int64) if trials is None else np.ascontiguousarray(trials, dtype=np.int64)
+    opt = Options(sel, track_reads, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n)
+    sums, simulated, rejected, errors = _run(pr.net_arrays(kn), W, pr.trial_arrays(batch), P, None, _NO_RECORD, opt, batch.steps,
+                                             True if P.noisy else None)
+    if rejected or trials is not None:
+        errors = None
+    elif errors.size != n:
+        errors = errors_of(sums, batch.coef)
+    return Evaluation(errors, sums, reads if track_reads else None, bool(rejected), int(simulated))

@@ -176,6 +176,13 @@ def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo
     echo(f"  the paper's task in the composed kernel {cm['composed_steps_per_s'] / 1e6:.2f} M robot-steps/s = "
          f"{cm['composed_over_paper']:.3f} x its former kernel ({cm['paper_steps_per_s'] / 1e6:.2f} M)   (target >= 0.95 x); "
          f"obstacles {cm['obstacles_steps_per_s'] / 1e6:.2f} M, phototaxis-obstacles {cm['phototaxis-obstacles_steps_per_s'] / 1e6:.2f} M")
+    from benchmarks.composed import bench_composed_design
+
+    cd = bench_composed_design(S["design"], repeat=3 if full else 1)
+    results["composed_design"] = cd
+    echo(f"  the paper's design run ({cd['iterations']} it.) with its full evaluations in the composed kernel "
+         f"{cd['composed_design_seconds']:.2f} s = {cd['composed_over_former']:.3f} x the speed with its former kernel "
+         f"({cd['former_design_seconds']:.2f} s)   (target >= 0.95 x)")
     from benchmarks.yardstick import bench_yardstick
 
     results["yardstick"] = bench_yardstick(size, echo)  # ratios to the plain compiled loop

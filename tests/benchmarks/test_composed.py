@@ -1,6 +1,6 @@
 """benchmarks.composed: the paper's task in the composed kernel and in its own, timed side by side."""
 
-from benchmarks.composed import bench_composed
+from benchmarks.composed import bench_composed, bench_composed_design
 
 
 def test_bench_composed_reports_rates_and_the_ratio():
@@ -9,3 +9,9 @@ def test_bench_composed_reports_rates_and_the_ratio():
                       "phototaxis-obstacles_steps_per_s"}
     assert abs(r["composed_over_paper"] - r["composed_steps_per_s"] / r["paper_steps_per_s"]) < 1e-9
     assert all(v > 0 for v in r.values())
+
+
+def test_bench_composed_design_runs_the_same_search_in_both_kernels():
+    r = bench_composed_design((10, 20), repeat=1)
+    assert r["iterations"] == 30 and 0.0 <= r["final_error"] <= 1.0
+    assert abs(r["composed_over_former"] - r["former_design_seconds"] / r["composed_design_seconds"]) < 1e-9
