@@ -2,7 +2,8 @@
 
 Before the tasks were composed from their parts, the paper's task had a compiled kernel of its own; this is its
 loop as it was, kept so that ``bnrobot bench`` can time the one composed kernel (:mod:`sim._kernels.composed`,
-which :mod:`sim.kernel` now calls) against it in the same process.  Nothing else uses it; a test checks that the
+which :mod:`sim.kernel` now calls) against it in the same process; it calls the same compiled primitives
+(:mod:`sim._kernels.primitives`), so the row compares the two loops.  Nothing else uses it; a test checks that the
 two give the same sums and errors.
 """
 
@@ -38,7 +39,7 @@ def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
     k3 = pr.all_k3(kdeg, free)
     pv = pr.pack3v(regs, masks, free, N) if k3 else np.zeros((0, 8), dtype=np.uint64)  # (empty: update3)
     vec = pv.shape[0] > 0
-    pk = pr.pack3(regs, masks, free) if k3 and not vec else np.zeros((0, 11), dtype=np.int64)  # (update3's rows)
+    pk = pr.pack3(regs, masks, free) if k3 and not vec else np.zeros((0, 12), dtype=np.uint64)  # (update3's rows)
     nf = np.zeros(free.size, dtype=np.uint64)
     buf = np.zeros(1 << K, dtype=np.uint64)
     mt = np.zeros(1 << K, dtype=np.uint64)

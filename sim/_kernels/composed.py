@@ -119,7 +119,7 @@ def run(net, A, E, tr, P, D, rec, opt, T, noisy, kinds):  # pragma: no cover - c
     k3 = pr.all_k3(kdeg, free)
     pv = pr.pack3v(regs, masks, free, N) if k3 else np.zeros((0, 8), dtype=np.uint64)
     vec = pv.shape[0] > 0
-    pk = pr.pack3(regs, masks, free) if k3 and not vec else np.zeros((0, 11), dtype=np.int64)
+    pk = pr.pack3(regs, masks, free) if k3 and not vec else np.zeros((0, 12), dtype=np.uint64)
     nf = np.zeros(free.size, dtype=np.uint64)
     buf = np.zeros(1 << K, dtype=np.uint64)
     mt = np.zeros(1 << K, dtype=np.uint64)

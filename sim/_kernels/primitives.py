@@ -275,22 +275,24 @@ def update(words, new, regs, kdeg, masks, free, buf):  # pragma: no cover - comp
 
 @numba.njit(cache=True, nogil=True)
 def pack3(regs, masks, free):  # pragma: no cover - compiled
-    """The free nodes' regulators and truth tables as one row each, for :func:`update3`, shape (F, 11), int64.
+    """The free nodes' regulators and truth tables as one row each, for :func:`update3`, shape (F, 12), uint64.
 
     Row ``fi`` (node ``free[fi]``): its three regulators, then for each pair of rows ``(2p, 2p + 1)`` of its
-    table (as words, ``masks``) the word of row ``2p`` and the XOR of the two (bits of uint64 words, stored as
-    int64).  Every free node must have in-degree 3 (:func:`all_k3`).
+    table (as words, ``masks``) the word of row ``2p`` and the XOR of the two, then the node itself.  Every free
+    node must have in-degree 3 (:func:`all_k3`).  (Unsigned, so that an index into the words needs no check for
+    a negative value before the load: :func:`update3` 17 % faster, docs/performance.md.)
     """
     F = free.size
-    pk = np.zeros((F, 11), dtype=np.int64)
+    pk = np.zeros((F, 12), dtype=np.uint64)
     for fi in range(F):
         i = free[fi]
         for jj in range(3):
-            pk[fi, jj] = regs[i, jj]
+            pk[fi, jj] = np.uint64(regs[i, jj])
         for p in range(4):
             lo = masks[i, 2 * p]
-            pk[fi, 3 + 2 * p] = np.int64(lo)
-            pk[fi, 4 + 2 * p] = np.int64(lo ^ masks[i, 2 * p + 1])
+            pk[fi, 3 + 2 * p] = lo
+            pk[fi, 4 + 2 * p] = lo ^ masks[i, 2 * p + 1]
+        pk[fi, 11] = np.uint64(i)
     return pk
 
 
@@ -300,7 +302,7 @@ def update3(words, pk, free, nf):  # pragma: no cover - compiled
 
     The same multiplexer tree as :func:`tree3`, written as ``a ^ ((a ^ b) & x)`` (= ``(x & b) | (~x & a)``
     bit for bit) on the rows of :func:`pack3`: one contiguous row per node and two operations per
-    multiplexer of the first level.  ``nf``: scratch of length F.
+    multiplexer of the first level.  ``nf``: scratch of length F (``free.size``).
 
     The kernels choose between this and :func:`update` once per call (:func:`all_k3`) and write the choice
     out in their step loop: the same choice inside a helper function inlined into that loop made a kernel
@@ -310,15 +312,15 @@ def update3(words, pk, free, nf):  # pragma: no cover - compiled
         x2 = words[pk[fi, 2]]
         x1 = words[pk[fi, 1]]
         x0 = words[pk[fi, 0]]
-        m01 = np.uint64(pk[fi, 3]) ^ (np.uint64(pk[fi, 4]) & x2)
-        m23 = np.uint64(pk[fi, 5]) ^ (np.uint64(pk[fi, 6]) & x2)
-        m45 = np.uint64(pk[fi, 7]) ^ (np.uint64(pk[fi, 8]) & x2)
-        m67 = np.uint64(pk[fi, 9]) ^ (np.uint64(pk[fi, 10]) & x2)
+        m01 = pk[fi, 3] ^ (pk[fi, 4] & x2)
+        m23 = pk[fi, 5] ^ (pk[fi, 6] & x2)
+        m45 = pk[fi, 7] ^ (pk[fi, 8] & x2)
+        m67 = pk[fi, 9] ^ (pk[fi, 10] & x2)
         m03 = m01 ^ ((m01 ^ m23) & x1)
         m47 = m45 ^ ((m45 ^ m67) & x1)
         nf[fi] = m03 ^ ((m03 ^ m47) & x0)
     for fi in range(free.size):
-        words[free[fi]] = nf[fi]
+        words[pk[fi, 11]] = nf[fi]
 
 
 @numba.njit(cache=True, nogil=True)

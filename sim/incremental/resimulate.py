@@ -120,7 +120,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, St, S, use_bound, bo
     new = np.zeros(N, dtype=np.uint64)
     buf = np.zeros(masks.shape[1], dtype=np.uint64)
     k3 = pr.all_k3(kdeg, free)
-    pk = pr.pack3(regs, masks, free) if k3 else np.zeros((0, 11), dtype=np.int64)
+    pk = pr.pack3(regs, masks, free) if k3 else np.zeros((0, 12), dtype=np.uint64)
     pv = pr.pack3v(regs, masks, free, N) if k3 else np.zeros((0, 8), dtype=np.uint64)  # (empty: update3)
     vec = pv.shape[0] > 0
     nf = np.zeros(free.size, dtype=np.uint64)
