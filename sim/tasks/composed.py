@@ -203,8 +203,9 @@ class ComposedTask(Task):
     def check_compiles(self, source: str | None = None) -> None:
         """Compile the kernel for a 1-trial batch of a few steps (loaded from numba's cache when it was compiled
         before); when that fails, compile each part alone with the types the kernel gives it, to name the one at
-        fault.  A failure is one :class:`~logs.errors.ParameterError` line naming the task (``source``: its file),
-        the part and numba's reason."""
+        fault.  The ``noise`` part, which only a noisy world's kernel calls, is compiled alone first.  A failure is
+        one :class:`~logs.errors.ParameterError` line naming the task (``source``: its file), the part and numba's
+        reason."""
         from sim._kernels.kernel_types import kernel_network
         from sim.network import random_network
 
@@ -212,6 +213,7 @@ class ComposedTask(Task):
         n = max(self.coupling.input_nodes + self.coupling.output_nodes) + 1
         net = random_network(max(n, 4), 2, rng=np.random.default_rng(0))
         small = self.with_trials(self.trials.replace(steps=max(2, 2 * self.trials.n_claps + 1), clap_range=(1, 2)))
+        self._blame_part(where, OPTIONAL_PARTS)
         try:
             small._kernel_call(kernel_network(net, self.coupling), small.batch(small.make_trials(1, net.n, 0), net.n),
                                record=True, track=True, bound=None)
@@ -220,11 +222,11 @@ class ComposedTask(Task):
         except Exception as exc:  # numba's errors are many classes; the first line says what
             self._blame_part(where)
             raise ParameterError(f"The task {self.NAME!r} ({where}): its parts compile alone but not in the kernel (check what each "
-                                 f"returns: sense a float, actuate two floats, constrain (x, y, blocked), score a float): "
+                                 f"returns: sense a float, actuate two floats, constrain (x, y, blocked), score a float, noise nothing): "
                                  f"{_first_line(exc)}") from None
 
-    def _blame_part(self, where: str) -> None:
-        """Raise the error of the first part that does not compile alone with the kernel's argument types."""
+    def _blame_part(self, where: str, names: tuple[str, ...] = PART_NAMES + OPTIONAL_PARTS) -> None:
+        """Raise the error of the first part of ``names`` that does not compile alone with the kernel's argument types."""
         from sim.tasks.parts import compile_part, source_line
 
         p = self.parts()
@@ -232,10 +234,13 @@ class ComposedTask(Task):
         M, O = len(self.coupling.input_nodes), len(self.coupling.output_nodes)
         bits, values, outs = np.zeros(max(M, 1), dtype=np.uint8), np.zeros(max(p.n_values, 8)), np.zeros(max(O, 2), dtype=np.uint8)
         samples = {"sense": (0.5, 0.5, 1.0, 0.0, 1, False, E, values, bits), "actuate": (outs, E),
-                   "constrain": (0.5, 0.5, 0.51, 0.5, E), "score": (0.5, 0.5, 0.51, 0.5, outs, 0.0, bits, False, 0, E)}
+                   "constrain": (0.5, 0.5, 0.51, 0.5, E), "score": (0.5, 0.5, 0.51, 0.5, outs, 0.0, bits, False, 0, E),
+                   "noise": (1, values, bits, E)}
         memo: dict = {}
-        for name in PART_NAMES:
+        for name in names:
             fn = getattr(p, name)
+            if fn is None:
+                continue
             try:
                 compile_part(fn, memo)(*samples[name])
             except Exception as exc:

@@ -239,6 +239,9 @@ def test_a_part_numba_cannot_compile_is_named(tmp_path):
 
         def text_sense(x, y, c, s, t, clap, E, values, bits):
             return "north"  # compiles alone, but the kernel stores a float
+
+        def bad_noise(offset, values, bits, E):
+            values[0] = len(os.getcwd())
     ''')
     (tmp_path / "bad.py").write_text(src)
     ns: dict = {}
@@ -252,6 +255,13 @@ def test_a_part_numba_cannot_compile_is_named(tmp_path):
     with pytest.raises(ParameterError, match=r"The task 'north-f' \(bad-task\.py\): its part 'sense' \(.*bad\.py:4\) does not "
                                              r"compile with numba: .*getcwd"):
         Bad().check_compiles("bad-task.py")
+
+    class Noisy(mod.North):  # (a noiseless world's kernel never calls the noise part: it is compiled alone)
+        def parts(self):
+            return Parts(**{**super().parts().__dict__, "noise": ns["bad_noise"]})
+
+    with pytest.raises(ParameterError, match=r"its part 'noise' \(.*bad\.py:11\) does not compile with numba: .*getcwd"):
+        Noisy().check_compiles("noisy-task.py")
 
     class Text(mod.North):
         def parts(self):
