@@ -8,9 +8,11 @@ and :meth:`~ComposedTask.evaluate` run the composed kernel (:mod:`sim._kernels.c
 read the task's numbers and arrays from one record, ``E``: the world's constants (:meth:`world_values`) and
 the task's own (:meth:`element_values`).
 
-The descent's read-set shortcut (a flip of an entry no trial read changes nothing) holds for every task and
-is always used; the exact partial re-simulation of :mod:`sim.incremental` is written for the paper's
-``clap-light`` physics and is used only where :attr:`~sim.tasks.Task.INCREMENTAL` says so.
+A task says which exact shortcuts of the descent hold for it (:meth:`~sim.tasks.Task.shortcuts`): the read-set
+shortcut (a flip of an entry no trial read changes nothing) holds for every task and is always used; early
+rejection where no step score exceeds 1 (:attr:`~sim.tasks.Task.SCORES_AT_MOST_ONE`, checked by the readable
+runner); the exact partial re-simulation of :mod:`sim.incremental` is written for the paper's ``clap-light``
+physics and is used only where :attr:`~sim.tasks.Task.INCREMENTAL` says so.
 """
 
 from __future__ import annotations
