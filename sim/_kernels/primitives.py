@@ -26,6 +26,7 @@ from a :class:`sim.trials.TrialBatch`, :class:`Net` from a :class:`sim.kernel.Ke
 
 from __future__ import annotations
 
+import math
 from collections import namedtuple
 
 import numba
@@ -69,9 +70,16 @@ Net.__doc__ = """The arrays of a :class:`sim.kernel.KernelNetwork`."""
 
 
 def pivot_table(world) -> np.ndarray:
-    """The pivot constants of the two noiseless pivots: row 0 left wheel stopped, row 1 right wheel stopped."""
-    return np.array([_world.pivot_constants(0.0, world.speed, world.dt, world.wheel_base),
-                     _world.pivot_constants(world.speed, 0.0, world.dt, world.wheel_base)])
+    """The pivot constants of the two noiseless pivots: row 0 left wheel stopped, row 1 right wheel stopped.
+
+    Row 1 is row 0 with ``a``, ``sin(a/2)`` and ``sin a`` negated, bit for bit (the angle is negated exactly, and
+    ``sin``/``cos`` are odd/even in the C library): :func:`lane_moves` relies on it, so it is checked here."""
+    pv = np.array([_world.pivot_constants(0.0, world.speed, world.dt, world.wheel_base),
+                   _world.pivot_constants(world.speed, 0.0, world.dt, world.wheel_base)])
+    if not np.array_equal(pv[1], pv[0] * np.array([-1.0, 1.0, 1.0, -1.0, 1.0, -1.0])):
+        raise RuntimeError(f"The two pivots' constants are not each other's mirror on this platform ({pv.tolist()}); "
+                           f"sim._kernels.primitives.lane_moves assumes they are.")
+    return pv
 
 
 def physics(world, *, walls: bool = True, noisy: bool | None = None) -> Physics:
@@ -479,39 +487,64 @@ def lane_moves(xs, ys, ths, cs, sn, wl, wr, m, P, parity, sc):  # pragma: no cov
     """Move every lane ``j < m`` (noiseless wheels: lane ``j`` of the wheel words ``wl``/``wr``) and score it
     (``parity[j]``: its phase's parity).
 
-    The operations of :func:`drive` and :func:`score`, lane by lane, in one SIMD loop: ``sc[j]`` is the score.
-    The wheel bits are taken from the words inside the loop (not first unpacked by :func:`lane_wheels`: one
-    loop and one round trip through memory less, about 7 % of a kernel step).
+    What :func:`drive` and :func:`score` give, lane by lane, in one SIMD loop: ``sc[j]`` is the score.  The
+    wheel bits are taken from the words inside the loop (not first unpacked by :func:`lane_wheels`: one loop and
+    one round trip through memory less, about 7 % of a kernel step).
+
+    Every lane takes the pivot's formula of :func:`sim.world.move_cs`, with constants that make it the other
+    cases exactly: a straight move is a pivot of chord ``speed * dt`` and angle 0 (``x + d (c * 1 - s * 0)`` is
+    ``x + d c`` bit for bit; a heading vector is never exactly -0), standing still one of chord 0, and the
+    heading turns only in a pivot.  The two pivots' constants are each other's mirror (:func:`pivot_table`
+    checks it), so one row and a sign serve both.  Against both formulas computed and blended per lane, the
+    loop is a third faster on AVX2, whose 16 vector registers did not hold both rows of constants
+    (docs/performance.md).
     """
     one = np.uint64(1)
     lx = P.light_x
     ly = P.light_y
-    speed = P.speed
-    dt = P.dt
+    d = P.speed * P.dt
     lo = P.lo
     hi = P.hi
     pv = P.pivots
-    # the two noiseless pivots' constants, picked per lane by selects rather than gathers
     a0, ch0, h0, g0, c0, s0 = pv[0, 0], pv[0, 1], pv[0, 2], pv[0, 3], pv[0, 4], pv[0, 5]
-    a1, ch1, h1, g1, c1, s1 = pv[1, 0], pv[1, 1], pv[1, 2], pv[1, 3], pv[1, 4], pv[1, 5]
     for j in range(lanes(m)):
         sh = np.uint64(j)
         lft = ((wl >> sh) & one) != 0
         rgt = ((wr >> sh) & one) != 0
-        vl = speed if lft else 0.0
-        vr = speed if rgt else 0.0
+        piv = lft != rgt
+        sg = -1.0 if lft else 1.0  # (row 1, the right wheel stopped, is row 0 negated in a, sin(a/2) and sin a)
+        chord = ch0 if piv else (d if lft else 0.0)
+        hc = h0 if piv else 1.0
+        hs = sg * g0 if piv else 0.0
+        ca = c0 if piv else 1.0
+        sa = sg * s0 if piv else 0.0
         x = xs[j]
         y = ys[j]
+        c = cs[j]
+        s = sn[j]
         before = dist2(x, y, lx, ly)
-        x, y, th, c, s = move_cs(x, y, ths[j], cs[j], sn[j], vl, vr, dt, a1 if lft else a0, ch1 if lft else ch0, h1 if lft else h0,
-                                 g1 if lft else g0, c1 if lft else c0, s1 if lft else s0, lo, hi)
-        after = dist2(x, y, lx, ly)
+        x = x + chord * (c * hc - s * hs)
+        y = y + chord * (s * hc + c * hs)
+        th = ths[j]
+        turned = th + sg * a0
+        if turned >= math.pi:
+            turned = turned - 2.0 * math.pi
+        elif turned < -math.pi:
+            turned = turned + 2.0 * math.pi
+        if x < lo:
+            x = lo
+        elif x > hi:
+            x = hi
+        if y < lo:
+            y = lo
+        elif y > hi:
+            y = hi
         xs[j] = x
         ys[j] = y
-        ths[j] = th
-        cs[j] = c
-        sn[j] = s
-        sc[j] = score(before, after, parity[j])
+        ths[j] = turned if piv else th
+        cs[j] = c * ca - s * sa
+        sn[j] = s * ca + c * sa
+        sc[j] = score(before, dist2(x, y, lx, ly), parity[j])
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
