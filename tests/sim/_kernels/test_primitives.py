@@ -187,3 +187,27 @@ def test_kernel_equals_reference_around_the_vector_width(n_trials, world):
     net = random_network(20, 3, rng=n_trials)
     specs = make_trials(n_trials, task, 20, n_trials + 1)
     assert run_reference(net, specs, world=world, task=task).equals(simulate(net, specs, world=world, task=task))
+
+
+def test_the_pivot_table_is_checked_to_be_its_own_mirror(monkeypatch):
+    """lane_moves serves both pivots with row 0 and a sign: the table refuses rows that are not exact mirrors."""
+    world = WorldConfig()
+    pv = pr.pivot_table(world)
+    assert np.array_equal(pv[1], pv[0] * np.array([-1.0, 1.0, 1.0, -1.0, 1.0, -1.0]))
+    real = W.pivot_constants
+    monkeypatch.setattr(pr._world, "pivot_constants", lambda vl, vr, dt, L: tuple(  # (the second row's chord one ulp off)
+        float(np.nextafter(v, 1.0)) if vl > vr and i == 1 else v for i, v in enumerate(real(vl, vr, dt, L))))
+    with pytest.raises(RuntimeError, match="not each other's mirror"):
+        pr.pivot_table(world)
+
+
+def test_lane_moves_keep_a_heading_of_minus_zero_bit_for_bit():
+    """A lane that goes straight or stands still keeps its heading's bits (a pivot's formula with angle 0 is not used
+    for the heading)."""
+    P = pr.physics(WorldConfig())
+    xs, ys = np.full(64, 0.5), np.full(64, 0.4)
+    th, cs, sn = np.full(64, -0.0), np.ones(64), np.zeros(64)
+    sc = np.zeros(64, dtype=np.bool_)
+    _moves(xs, ys, th, cs, sn, np.uint64(0b0101), np.uint64(0b0011), 4, P, np.zeros(64, dtype=np.uint8), sc)
+    assert np.signbit(th[0]) and np.signbit(th[3])  # straight (both wheels) and stopped (neither): -0.0 kept
+    assert th[1] > 0 and th[2] < 0  # the pivots turn it
