@@ -12,16 +12,14 @@ from sim._kernels.primitives import lane_moves, lane_sectors, light_words, sense
 __all__ = ["sense_lanes", "move_lanes"]
 
 
-def sense_lanes(xs, ys, cs, sn, m, t, snd, E, inputs, words, reading, vals, lbits, scratch, wscratch, tr, sel, c0, noisy, on):
-    """:func:`sim.tasks.clap_light.sense` (and ``noise``) of every lane at once: the sectors in one SIMD loop, their codes' bit planes
-    as words."""
+def sense_lanes(xs, ys, cs, sn, m, t, snd, E, inputs, words, reading, vals, lbits, scratch, wscratch, tr, sel, c0, noisy):
+    """:func:`sim.tasks.clap_light.sense` (and ``noise``) of every lane at once: the sectors in one SIMD loop, their
+    codes' bit planes as words.  (The sectors are not kept in ``vals``: the trace decodes them from the recorded
+    light bits, and a store loop here, even under a branch, cost the kernel 5 %.)"""
     lane_sectors(xs, ys, cs, sn, m, E, scratch)
     if noisy is not None:
         for j in range(m):
             scratch[j] = shifted(scratch[j], tr.sector_offset[sel[c0 + j], t - 1])
-    if on:  # (the sector is recorded: a store loop fewer in an evaluation)
-        for j in range(m):
-            vals[j, 0] = scratch[j]
     light_words(scratch, m, E.cv, wscratch)
     words[inputs[0]] = snd
     for b in range(4):

@@ -63,9 +63,9 @@ sense = actuate = constrain = score = noise = None  # the task's parts: set in e
 sense_lanes = move_lanes = None  # the lane stages: the task's own, or the defaults below (composed_kernel)
 
 
-def default_sense_lanes(xs, ys, cs, sn, m, t, snd, E, inputs, words, reading, vals, lbits, scratch, wscratch, tr, sel, c0, noisy, on):  # pragma: no cover - compiled
+def default_sense_lanes(xs, ys, cs, sn, m, t, snd, E, inputs, words, reading, vals, lbits, scratch, wscratch, tr, sel, c0, noisy):  # pragma: no cover - compiled
     # every lane's sense at its pose (and its noise, in a noisy world): its bits into the input words, its reading and
-    # values kept for the score and the record (on: whether the values are recorded; a task's own stage may skip them)
+    # values kept for the score and the record
     one = np.uint64(1)
     for b in range(inputs.size):
         words[inputs[b]] = np.uint64(0)
@@ -191,8 +191,7 @@ def run(net, A, E, tr, P, D, rec, opt, T, noisy, kinds):  # pragma: no cover - c
                 if clap:
                     snd |= low
             # 1. the task's sensors at the current pose -> the input words
-            sense_lanes(xs, ys, cs, sn, m, t, snd, E, A.inputs, words, reading, vals, lbits, scratch, wscratch, tr, sel, c0, noisy,
-                        rec.on)
+            sense_lanes(xs, ys, cs, sn, m, t, snd, E, A.inputs, words, reading, vals, lbits, scratch, wscratch, tr, sel, c0, noisy)
             if rec.on:
                 for j in range(m):
                     g = sel[c0 + j]

@@ -38,7 +38,7 @@ __all__ = ["ClapLight"]
 
 def sense(x, y, c, s, t, clap, E, values, bits):
     """The sound bit (1 at a clap step), then the 4-bit code of the light sector, most significant bit first; the
-    sector is recorded as ``values[0]``."""
+    sector is kept in ``values[0]`` for :func:`noise` (not recorded: the trace decodes it from the light bits)."""
     bits[0] = 1 if clap else 0
     sec = sector_cs(x, y, c, s, E.light_x, E.light_y)
     values[0] = sec
@@ -110,8 +110,8 @@ class ClapLight(ComposedTask):
         """:func:`sense` and :func:`noise`, two binary wheels, the walls' clamp, :func:`score`, and the lane stages."""
         from sim._kernels.clap_light_lanes import move_lanes, sense_lanes  # (numba: imported when a kernel is made)
 
-        return Parts(sense=sense, actuate=binary_wheels, constrain=arena_walls, score=score, n_values=1, noise=noise,
-                     sense_lanes=sense_lanes, move_lanes=move_lanes)
+        return Parts(sense=sense, actuate=binary_wheels, constrain=arena_walls, score=score, noise=noise, sense_lanes=sense_lanes,
+                     move_lanes=move_lanes)
 
     def element_values(self) -> dict[str, Any]:
         """The light code of sector k at index k (index 0 unused), the same as the lane stages take it, and the two
@@ -128,11 +128,11 @@ class ClapLight(ComposedTask):
     def simulate(self, net: BooleanNetwork, specs: Sequence[TrialSpec] | TrialBatch, *, update=None) -> Trace:
         """Every trial with the composed kernel, recorded as the paper's :class:`~sim.trace.Trace` (the perceived
         sector, the sound, the two wheels, 0/1 scores)."""
-        return _paper_trace(super().simulate(net, specs, update=update))
+        return self._paper_trace(super().simulate(net, specs, update=update))
 
     def composed_reference(self, net: BooleanNetwork, specs: Sequence[TrialSpec], *, update=None) -> Trace:
         """Every trial with the readable runner of the parts (:func:`sim.tasks.runner.run_reference`)."""
-        return _paper_trace(super().reference(net, specs, update=update))
+        return self._paper_trace(super().reference(net, specs, update=update))
 
     def reference(self, net: BooleanNetwork, specs: Sequence[TrialSpec], *, update=None) -> Trace:
         """:func:`sim.reference.run_reference`: the paper's readable runner, written apart from the parts."""
@@ -140,8 +140,12 @@ class ClapLight(ComposedTask):
 
         return run_reference(net, specs, coupling=self.coupling, world=self.world, task=self.trials, update=update)
 
-
-def _paper_trace(tr: SensorTrace) -> Trace:
-    """A composed trace of the paper's task as the paper's :class:`~sim.trace.Trace`."""
-    return Trace(tr.states, tr.pose, np.ascontiguousarray(tr.values[..., 0]).astype(np.uint8), tr.sound, tr.left, tr.right,
-                 tr.score.astype(np.uint8), tr.final_pose, tr.errors)
+    def _paper_trace(self, tr: SensorTrace) -> Trace:
+        """A composed trace of the paper's task as the paper's :class:`~sim.trace.Trace`: the perceived sector decoded
+        from the recorded light bits (the code is one-to-one), 0/1 scores."""
+        weights = np.array([8, 4, 2, 1], dtype=np.int64)
+        sector_of = np.zeros(16, dtype=np.uint8)
+        for k in range(1, 9):
+            sector_of[int(self.coupling.code_table[k] @ weights)] = k
+        sector = sector_of[tr.sensors[..., 1:5].astype(np.int64) @ weights]
+        return Trace(tr.states, tr.pose, sector, tr.sound, tr.left, tr.right, tr.score.astype(np.uint8), tr.final_pose, tr.errors)

@@ -44,7 +44,7 @@ def test_task_env_driven_by_a_network_is_the_reference_step_by_step(which):
             state = net.step(state, dict(zip(cp.input_nodes, (int(b) for b in obs["inputs"]))))
             obs, reward, terminated, truncated, info = env.step([int(state[k]) for k in cp.output_nodes])
             assert reward == want.score[j, t] and terminated == (t + 1 == task.trials.steps) and truncated is False
-            assert info["values"].tolist() == want.values[j, t].tolist()
+            assert info["values"].tolist() == ([] if want.values is None else want.values[j, t].tolist())
         assert env.pose == tuple(want.final_pose[j]) == info["pose"] and obs["step"] == task.trials.steps + 1
     assert 0 < want.score.sum() < want.score.size and want.sensors[..., 4:].any()  # scored and unscored steps, the box seen
 
