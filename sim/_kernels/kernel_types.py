@@ -14,6 +14,7 @@ import numpy as np
 
 from sim.coupling import Coupling
 from sim.network import BooleanNetwork
+from sim.scoring import errors_from_sums
 
 __all__ = ["BOUND_MARGIN", "KernelNetwork", "kernel_network", "Evaluation", "entry_point", "interruptible", "Options", "errors_of"]
 
@@ -112,8 +113,7 @@ Options.__doc__ = """Which trials (``sel``), read tracking into ``reads``, early
 
 def errors_of(sums: np.ndarray, coef: np.ndarray) -> np.ndarray:
     """:func:`sim.scoring.errors_from_sums`, bit for bit; compiled (:func:`sim._kernels.primitives.errors_of_sums`) for fewer than 8 phases."""
-    from sim._kernels.primitives import errors_of_sums
-    from sim.scoring import errors_from_sums
+    from sim._kernels.primitives import errors_of_sums  # (numba: imported by the first call, not by this module)
 
     if 0 < coef.shape[1] < 8 and sums.shape == coef.shape and sums.dtype == np.int64 and coef.dtype == np.float64:
         return errors_of_sums(sums, coef)

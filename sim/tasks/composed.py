@@ -94,6 +94,12 @@ def _complete(errors: np.ndarray, sums: np.ndarray, coef: np.ndarray) -> np.ndar
     return errors if errors.size == sums.shape[0] else errors_of(sums, coef)
 
 
+_Kept = namedtuple("_Kept", ["net", "batch", "entry", "args", "base", "fast"])
+_Kept.__doc__ = """The arguments kept for one (network, batch) pair: weak references to both, the compiled entry and the
+whole call's arguments of a plain evaluation (None until one is made), the arguments that depend on the pair alone
+(``base``) and whether the compiled entry of the kept types serves it (``fast``: synchronous, contiguous arrays)."""
+
+
 def _dropper(kept: dict, key):
     """The weak references' callback that drops ``key``'s kept arguments (bound to the dict itself: at interpreter exit
     the module's globals may already be gone when the last batches die)."""
@@ -274,8 +280,8 @@ class ComposedTask(Task):
         if len(kept) >= 8:
             kept.clear()
         drop = _dropper(kept, key)
-        hit = (weakref.ref(kn, drop), weakref.ref(batch, drop), None, None,
-               (net_rec, A, E, trial_rec, P, None if d is None else draws_record(d)), fast)
+        hit = _Kept(weakref.ref(kn, drop), weakref.ref(batch, drop), None, None,
+                    (net_rec, A, E, trial_rec, P, None if d is None else draws_record(d)), fast)
         kept[key] = hit
         return hit
 
@@ -289,11 +295,11 @@ class ComposedTask(Task):
         if kept is None:
             kept = self.__dict__["_kept"] = {}
         hit = kept.get(key)
-        if hit is None or hit[0]() is not kn or hit[1]() is not batch:
+        if hit is None or hit.net() is not kn or hit.batch() is not batch:
             hit = self._keep(kept, key, kn, batch)
         plain = not record and not track and bound is None and trials is None and known_lb == 0.0
-        if plain and hit[3] is not None:
-            sums, simulated, rejected, errors = interruptible(hit[2], *hit[3])
+        if plain and hit.args is not None:
+            sums, simulated, rejected, errors = interruptible(hit.entry, *hit.args)
             return sums, simulated, rejected, _NO_READS, None, errors
         from sim._kernels.composed import CRecord
 
@@ -310,15 +316,15 @@ class ComposedTask(Task):
         reads = np.zeros((n, *kn.tables.shape), dtype=np.bool_) if track else _NO_READS
         sel = _selection(n) if trials is None else np.ascontiguousarray(trials, dtype=np.int64)
         opt = Options(sel, track, reads, bound is not None, float(known_lb), 0.0 if bound is None else (bound + BOUND_MARGIN) * n)
-        args = (*hit[4], rec, opt, T, True if P.noisy else None, _BINARY if self.score_dtype == "u1" else _REAL)
-        if hit[5] and not record:
+        args = (*hit.base, rec, opt, T, True if P.noisy else None, _BINARY if self.score_dtype == "u1" else _REAL)
+        if hit.fast and not record:
             # the compiled entry of these argument types, found once: numba's type dispatch of the records was about
             # 10 % of an evaluation of 30 paper trials
             entry = self.__dict__.get("_entry")
             if entry is None:
                 entry = self.__dict__["_entry"] = entry_point(kernel, args)
             if plain:
-                kept[key] = (*hit[:2], entry, args, *hit[4:])
+                kept[key] = hit._replace(entry=entry, args=args)
             sums, simulated, rejected, errors = interruptible(entry, *args)
         else:
             sums, simulated, rejected, errors = interruptible(kernel, *args)
@@ -330,9 +336,9 @@ class ComposedTask(Task):
         arguments found once (``bnrobot bench`` times the kernel alone with it)."""
         self._kernel_call(kn, batch, record=False, track=False, bound=None)
         hit = self.__dict__["_kept"].get((id(kn), id(batch)))
-        if hit is None or hit[3] is None:
+        if hit is None or hit.args is None:
             raise ParameterError("The 'batch' parameter must be synchronous (no update draws) for a compiled evaluation.")
-        entry, args = hit[2], hit[3]
+        entry, args = hit.entry, hit.args
         return lambda: entry(*args)
 
     def simulate(self, net: BooleanNetwork, specs: Sequence[TrialSpec] | TrialBatch, *, update=None) -> SensorTrace:
