@@ -85,3 +85,35 @@ def bench_composed_design(iterations: tuple[int, int] = (5000, 20000), *, seed: 
         raise AssertionError(f"the two design runs ended at different errors: {errors}")
     return {"iterations": sum(iterations), "former_design_seconds": best["former"], "composed_design_seconds": best["composed"],
             "composed_over_former": best["former"] / best["composed"], "final_error": errors["composed"]}
+
+
+def bench_task_shortcuts(task: str = "phototaxis-obstacles", iterations: int = 3000, *, steps: int = 1000, seed: int = 3,
+                         repeat: int = 2) -> dict:
+    """One design run of a composed task (one phase of ``iterations``, its default 30 trials of ``steps``) with partial
+    re-simulation (:mod:`sim.incremental.composed`) and with the read sets and early rejection alone, alternated, best
+    of ``repeat`` each (this thread's CPU time); both must make the same search."""
+    import time
+    from unittest import mock
+
+    from design.config import task_config
+    from design.descent import run_descent
+    from sim.tasks import ComposedTask
+
+    cfg = task_config(task, iterations=iterations, steps=steps)
+    small = task_config(task, iterations=20, steps=steps)
+    for incremental in (True, False):  # (compile or load both)
+        with mock.patch.object(ComposedTask, "INCREMENTAL", incremental):
+            run_descent(small, seed)
+    best = {True: np.inf, False: np.inf}
+    errors = {}
+    for _ in range(max(1, repeat)):
+        for incremental in (True, False):
+            with mock.patch.object(ComposedTask, "INCREMENTAL", incremental):
+                t = time.thread_time()
+                res = run_descent(cfg, seed)
+                best[incremental] = min(best[incremental], time.thread_time() - t)
+            errors[incremental] = float(res.error)
+    if errors[True] != errors[False]:
+        raise AssertionError(f"the two design runs ended at different errors: {errors}")
+    return {"task": task, "iterations": iterations, "incremental_seconds": best[True], "read_sets_seconds": best[False],
+            "incremental_speedup": best[False] / best[True], "final_error": errors[True]}

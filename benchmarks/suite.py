@@ -183,6 +183,12 @@ def run_bench(*, quick: bool = False, out: str | os.PathLike | None = None, echo
     echo(f"  the paper's design run ({cd['iterations']} it.) with its full evaluations in the composed kernel "
          f"{cd['composed_design_seconds']:.2f} s = {cd['composed_over_former']:.3f} x the speed with its former kernel "
          f"({cd['former_design_seconds']:.2f} s)   (target >= 0.95 x)")
+    from benchmarks.composed import bench_task_shortcuts
+
+    ts = bench_task_shortcuts(iterations=3000 if full else 300, repeat=2 if full else 1)
+    results["task_shortcuts"] = ts
+    echo(f"  a {ts['task']} design run ({ts['iterations']} it.) with partial re-simulation {ts['incremental_seconds']:.2f} s = "
+         f"{ts['incremental_speedup']:.2f} x the speed with the read sets alone ({ts['read_sets_seconds']:.2f} s)")
     from benchmarks.yardstick import bench_yardstick
 
     results["yardstick"] = bench_yardstick(size, echo)  # ratios to the plain compiled loop

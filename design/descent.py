@@ -235,7 +235,7 @@ def run_descent(
         sets = [make_sets(p.task, net0.n, config.set_seed, config.n_train, 0, task_def=config.task_def(p.task)) for p in config.schedule]
     _, moves = run_streams(seed)
     tdef = config.task_def()
-    ev = FlipEvaluator(kernel_network(net0, c), c, config.world, shortcuts=config.shortcuts, task=None if tdef.INCREMENTAL else tdef)
+    ev = FlipEvaluator(kernel_network(net0, c), c, config.world, shortcuts=config.shortcuts, task=tdef)
     free = ev.kn.free
     sizes = 1 << ev.kn.k
     n = net0.n

@@ -10,7 +10,7 @@ exactly:
    it is; nothing is simulated.
 1. *Unread entries.*  A trial that never reads the entry keeps its trajectory and its score sums;
    if no trial reads it, the candidate's error is the current error and nothing is simulated.
-2. *Partial re-simulation* (:class:`sim.incremental.IncrementalSimulator`, up to 64 trials).  A trial that reads it is
+2. *Partial re-simulation* (:class:`sim.incremental.IncrementalSimulator`, up to 64 trials; every composed task).  A trial that reads it is
    re-simulated only from a step that reads it until its trajectory merges back into the stored one
    (same state and pose).  With more trials, every trial that read the entry is simulated again.
 3. *Early rejection.*  A candidate is accepted when its error is ``<= threshold`` (the current error
@@ -34,6 +34,7 @@ import numpy as np
 from sim.coupling import Coupling
 from sim import incremental as inc
 from sim.kernel import KernelNetwork, errors_of, evaluate
+from sim.tasks import ClapLight
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
 
@@ -74,9 +75,11 @@ class FlipEvaluator:
     coupling, world : the robot's coupling and physics.
     shortcuts : bool, default=True
     task : sim.tasks.Task, optional
-        The task whose kernel evaluates (default: the paper's, :func:`sim.kernel.evaluate`).  Tasks
-        without exact partial re-simulation (``Task.INCREMENTAL`` false) use the read-set shortcut and, where their
-        scores are at most 1 (``Task.SCORES_AT_MOST_ONE``), early rejection.
+        The task whose kernel evaluates (default: the paper's, :func:`sim.kernel.evaluate`; a plain
+        :class:`sim.tasks.ClapLight` is the same and runs the paper's own passes).  Partial re-simulation holds for
+        the tasks whose ``Task.INCREMENTAL`` is true (every composed task: :mod:`sim.incremental.composed`); the
+        others use the read-set shortcut alone.  Early rejection holds where the scores are at most 1
+        (``Task.SCORES_AT_MOST_ONE``).
     """
 
     def __init__(self, kn: KernelNetwork, coupling: Coupling, world: WorldConfig, *, shortcuts: bool = True, task=None) -> None:
@@ -93,13 +96,15 @@ class FlipEvaluator:
         self.reads: np.ndarray | None = None
         self._inc: inc.IncrementalSimulator | None = None
         self._pending: _Pending | None = None
+        if type(task) is ClapLight:  # (the paper's task: its own SIMD passes, the same results)
+            task = None
         self.task = task
         self._task_incremental = task is None or task.INCREMENTAL
         self._reach = inc.relevant_nodes(self.kn, coupling)  # recomputed when the wiring changes (accept of a rewiring)
         self._rejected: dict[tuple[int, int], float] = {}  # flip -> the threshold it was rejected early at, since the last change
 
     def _evaluate(self, **kw):
-        if self.task is None or self.task.INCREMENTAL:
+        if self.task is None:
             return evaluate(self.kn, self.batch, self.coupling, self.world, **kw)
         if not self.task.SCORES_AT_MOST_ONE and kw.get("bound") is not None:  # (no early rejection: its bound needs scores <= 1)
             kw = {**kw, "bound": None, "known_lb": 0.0}
@@ -114,7 +119,7 @@ class FlipEvaluator:
         self._rejected.clear()
         # the incremental re-simulation, where it pays (every scheme is exact: inc.supports; inc.worthwhile)
         if self.shortcuts and self._task_incremental and inc.worthwhile(batch):
-            self._inc = inc.IncrementalSimulator(self.kn, batch, self.coupling, self.world)
+            self._inc = inc.IncrementalSimulator(self.kn, batch, self.coupling, self.world, task=self.task)
             self.trial_errors = self._inc.trial_errors
             self.error = float(np.mean(self.trial_errors))
             self._count(batch.n * batch.steps)
@@ -274,7 +279,7 @@ class FlipEvaluator:
             if p.kind == "flip":
                 self._inc.commit()
             else:
-                self._inc = inc.IncrementalSimulator(self.kn, self.batch, self.coupling, self.world)
+                self._inc = inc.IncrementalSimulator(self.kn, self.batch, self.coupling, self.world, task=self.task)
         elif self.shortcuts:
             self.sums, self.reads = p.sums, p.reads
         if p.kind == "rewire":

@@ -47,7 +47,6 @@ from logs.atomic import atomic_write, atomic_write_text
 from logs.errors import ParameterError
 from logs.jsonable import json_dumps
 from sim.network import BooleanNetwork
-from sim.tasks import DEFAULT_TASK
 from sim.trials import TrialBatch
 from design.studies.trialsets import fit_config, study_sets
 
@@ -247,7 +246,7 @@ def one_flip_neighbourhood(
     kn = tdef.kernel_network(net)
     e = _check_entries(net, kn.free, entries)
     read_by = tdef.evaluate(kn, batch, track_reads=True).reads.sum(axis=0)
-    ev = FlipEvaluator(kn, c, w, shortcuts=shortcuts, task=None if config.task == DEFAULT_TASK else tdef)
+    ev = FlipEvaluator(kn, c, w, shortcuts=shortcuts, task=tdef)
     e0 = ev.set_batch(batch)
     errors = np.empty(len(e))
     status = np.empty(len(e), dtype=np.int64)

@@ -44,7 +44,6 @@ from design.evaluator import NEUTRAL_UNSIMULATED, FlipEvaluator
 from logs.errors import ParameterError
 from sim.network import BooleanNetwork
 from sim.rng import as_generator
-from sim.tasks import DEFAULT_TASK
 from sim.trials import TrialBatch
 from design.studies.neighbourhood import NEUTRAL_TOLERANCE
 from design.studies.trialsets import fit_config, study_sets
@@ -116,7 +115,7 @@ class NetworkFlipLandscape:
         self.config = config
         tdef = config.task_def()
         self._ev = FlipEvaluator(tdef.kernel_network(net), config.coupling, config.world, shortcuts=True,
-                                 task=None if config.task == DEFAULT_TASK else tdef)
+                                 task=tdef)
         self._ev.set_batch(batch)
         self.free = np.asarray(self._ev.kn.free, dtype=np.int64)
         self.sizes = (1 << self._ev.kn.k).astype(np.int64)

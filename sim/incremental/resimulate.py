@@ -33,14 +33,14 @@ from sim._kernels.primitives import FULL as _FULL
 from sim._kernels.update_kernel import scheme_update
 from sim.coupling import Coupling
 from sim.incremental.lanes import BLOCK, SPARSE, bound_of, checkpoint, join_poses, largest_coef, lowest_lane, next_read, tally
-from sim.incremental.stored import EMPTY_READS, StoredTrajectories, stored_arrays, stored_reads, zero_cum
+from sim.incremental.stored import EMPTY_READS, EMPTY_STEPS, StoredTrajectories, read_schedule, score_cum, stored_arrays, zero_cum
 from sim.kernel import BOUND_MARGIN, KernelNetwork, entry_point, interruptible
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
 
 __all__ = ["Resimulation", "new_scratch", "resimulate", "commit"]
 
-_Scratch = namedtuple("_Scratch", ["words", "pose", "score", "active", "readw"])
+_Scratch = namedtuple("_Scratch", ["words", "pose", "score", "active", "readw", "steps"])
 """The scratch arrays of :func:`new_scratch` as one record for the compiled pass."""
 
 
@@ -57,11 +57,13 @@ class Resimulation:
     kept: bool = True  # the changed steps are in the scratch arrays (resimulate(keep=True)): commit can use them
 
 
-def new_scratch(stored: StoredTrajectories) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Scratch arrays for :func:`resimulate`: (words, pose, score, active mask per step, reads per step or empty)."""
+def new_scratch(stored: StoredTrajectories) -> tuple[np.ndarray, ...]:
+    """Scratch arrays for :func:`resimulate` (and :mod:`sim.incremental.composed`'s pass): (words, pose, score, active
+    mask per step, reads per step or empty, per-step scores of a composed task or empty)."""
     return (np.zeros_like(stored.words), np.zeros_like(stored.pose), np.zeros_like(stored.score),
             np.zeros(stored.words.shape[0], dtype=np.uint64),
-            EMPTY_READS if stored.readw is None else np.zeros_like(stored.readw))
+            EMPTY_READS if stored.readw is None else np.zeros_like(stored.readw),
+            EMPTY_STEPS if stored.steps is None else np.zeros_like(stored.steps))
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -86,31 +88,11 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, St, S, use_bound, bo
     one = np.uint64(1)
     valid = _FULL if n == 64 else (one << np.uint64(n)) - one
     # 1. lanes reading (node, row) at each step of the stored trajectories, and in each block
-    k = kdeg[node]
     reads = np.zeros(T + 1, dtype=np.uint64)
     breads = np.zeros((T - 1) // BLOCK + 1, dtype=np.uint64)
-    affected = np.uint64(0)
-    first_read = 0
-    last_read = 0
     frontier = np.full(n, T, dtype=np.int64)  # steps up to which each lane's candidate zeros are known
-    if D is None:  # synchronous: the entry a node reads follows from the state before the step
-        stored_reads(St.words, regs, is_input, node, row, k, valid, reads)
-    else:  # the other schemes: the reads recorded with the stored trajectories
-        for t in range(1, T + 1):
-            reads[t] = valid & St.readw[t, node, row]
-    for t in range(1, T + 1):
-        m = reads[t]
-        if m != 0:
-            breads[(t - 1) // BLOCK] |= m
-            fresh = m & ~affected
-            while fresh:
-                j, bit = lowest_lane(fresh)
-                fresh ^= bit
-                frontier[j] = checkpoint(t, T) - 1
-            affected |= m
-            if first_read == 0:
-                first_read = t
-            last_read = t
+    affected, first_read, last_read = read_schedule(St, regs, is_input, node, row, kdeg[node], valid, D is None, reads, breads,
+                                                    frontier)
     sums = St.sums.copy()
     if affected == 0:
         return sums, affected, False, 0, 0, 0
@@ -327,7 +309,14 @@ def _commit(first, last, S, St):  # pragma: no cover - compiled
         changed |= a
         for i in range(N):
             St.words[t, i] = (St.words[t, i] & ~a) | (S.words[t, i] & a)
-        St.score[t] = (St.score[t] & ~a) | (S.score[t] & a)
+        if St.steps.shape[0] > 0:  # (a composed task's scores, per lane)
+            b = a
+            while b:
+                j, bit = lowest_lane(b)
+                b ^= bit
+                St.steps[t, j] = S.steps[t, j]
+        else:
+            St.score[t] = (St.score[t] & ~a) | (S.score[t] & a)
         if S.readw.shape[0] > 0:
             for i in range(N):
                 for r in range(S.readw.shape[2]):
@@ -388,10 +377,11 @@ def commit(res: Resimulation, stored: StoredTrajectories, scratch: tuple, batch:
         key = id(scratch[0])
         if stored.entry_commit is None or stored.entry_commit[0] != key:  # (the records and dispatch once, as for resimulate)
             args = (_Scratch(*scratch), stored_arrays(stored))
+            cum, scores = (zero_cum, stored.score) if stored.steps is None else (score_cum, stored.steps)
             stored.entry_commit = (key, args, entry_point(_commit, (res.first, res.last, *args)),
-                                   entry_point(zero_cum, (stored.score, stored.phase, stored.pchange, batch.coef, stored.zcum,
-                                                          res.first)))
-        _, args, commit_entry, zero_entry = stored.entry_commit
+                                   entry_point(cum, (scores, stored.phase, stored.pchange, batch.coef, stored.zcum, res.first)))
+        _, args, commit_entry, cum_entry = stored.entry_commit
         commit_entry(int(res.first), int(res.last), *args)
-        zero_entry(stored.score, stored.phase, stored.pchange, batch.coef, stored.zcum, int(res.first))
+        cum_entry(stored.score if stored.steps is None else stored.steps, stored.phase, stored.pchange, batch.coef, stored.zcum,
+                  int(res.first))
     stored.sums[...] = res.sums

@@ -16,6 +16,7 @@ import numpy as np
 from logs.errors import ParameterError
 from sim._kernels.primitives import FULL
 from sim.coupling import Coupling
+from sim.incremental.composed import resimulate_task
 from sim.incremental.resimulate import Resimulation, commit, new_scratch, resimulate
 from sim.incremental.speculate import max_candidates, resimulate_many
 from sim.incremental.stored import entry_read, record_stored, table_masks
@@ -38,18 +39,24 @@ class IncrementalSimulator:
     batch : TrialBatch
         At most :data:`sim.incremental.stored.MAX_TRIALS` trials.
     coupling, world : the robot's coupling and physics.
+    task : sim.tasks.ComposedTask, optional
+        A composed task whose parts the trajectories are simulated with (:mod:`sim.incremental.composed`; its
+        ``coupling`` and ``world`` are the ones above).  Default: the paper's ``clap-light`` physics, re-simulated
+        by :mod:`sim.incremental.resimulate`'s SIMD pass, which alone also evaluates several flips in one pass
+        (:meth:`propose_many`).
 
     Notes
     -----
     At most one flip is proposed at a time: every ``propose*`` call is followed by :meth:`commit` or :meth:`revert`.
     """
 
-    def __init__(self, kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig) -> None:
+    def __init__(self, kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig, task=None) -> None:
         self._kn = kn
         self._batch = batch
         self._coupling = coupling
         self._world = world
-        self._stored = record_stored(kn, batch, coupling, world)
+        self._task = task
+        self._stored = record_stored(kn, batch, coupling, world, task=task)
         self._masks = table_masks(kn)
         self._scratch = new_scratch(self._stored)
         self._pending: tuple[int, int, Resimulation | None] | None = None
@@ -67,8 +74,9 @@ class IncrementalSimulator:
 
     @property
     def width(self) -> int:
-        """How many flips :meth:`propose_many` re-simulates in one pass (0: none, where the batch has update draws)."""
-        return max_candidates(self._batch.n) if self._batch.draws is None else 0
+        """How many flips :meth:`propose_many` re-simulates in one pass (0: none, where the batch has update draws or
+        the trajectories are a composed task's)."""
+        return max_candidates(self._batch.n) if self._batch.draws is None and self._task is None else 0
 
     def reads(self, node: int, row: int) -> bool:
         """Whether some stored trajectory reads entry ``(node, row)`` (needs :attr:`width` > 0): a flip no trial
@@ -91,16 +99,27 @@ class IncrementalSimulator:
         (most candidates are rejected): :meth:`commit` re-simulates an accepted one.
         """
         self._hold(node, row, None)
-        res = resimulate(self._kn, self._batch, self._coupling, self._world, self._stored, node, row, self._masks,
-                         self._scratch, bound, keep=False)
+        res = self._resimulate(node, row, bound, keep=False)
         self._pending = (int(node), int(row), res)
         return res
+
+    def _resimulate(self, node: int, row: int, bound: float | None, keep: bool) -> Resimulation:
+        if self._task is None:
+            return resimulate(self._kn, self._batch, self._coupling, self._world, self._stored, node, row, self._masks,
+                              self._scratch, bound, keep=keep)
+        if not self._task.SCORES_AT_MOST_ONE:  # (no early rejection: its bound needs scores <= 1)
+            bound = None
+        return resimulate_task(self._task, self._kn, self._batch, self._stored, node, row, self._masks, self._scratch, bound,
+                               keep=keep)
 
     def propose_many(self, cands, bounds=None) -> list[Resimulation]:
         """Re-simulate the flips ``cands`` (``(node, row)`` pairs, at most :attr:`width`) in one pass, each against the
         current network with its own bound ``bounds[c]`` (None: none); each result is that of :meth:`propose` of the
         flip alone.  Nothing is proposed: hand a result to :meth:`propose_resimulated` while the current network is
         the one of the pass."""
+        if self.width == 0:
+            raise ParameterError("propose_many needs a synchronous batch without update draws and the paper's trajectories "
+                                 "(width 0 here).")
         return resimulate_many(self._kn, self._batch, self._stored, np.array(cands, dtype=np.int64), self._masks,
                                None if bounds is None else np.array(bounds, dtype=np.float64))
 
@@ -121,8 +140,7 @@ class IncrementalSimulator:
         node, row, res = self._pending
         self._pending = None
         if res is not None and res.affected:
-            res = resimulate(self._kn, self._batch, self._coupling, self._world, self._stored, node, row, self._masks,
-                             self._scratch)
+            res = self._resimulate(node, row, None, keep=True)
             commit(res, self._stored, self._scratch, self._batch)
 
     def revert(self) -> None:

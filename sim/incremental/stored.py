@@ -21,13 +21,13 @@ from sim._kernels import primitives as pr
 from sim._kernels.primitives import FULL as _FULL
 from sim._kernels.update_kernel import draws_record
 from sim.coupling import Coupling
-from sim.incremental.lanes import BLOCK, lowest_lane
+from sim.incremental.lanes import BLOCK, checkpoint, lowest_lane
 from sim.kernel import KernelNetwork, record_steps
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
 
 __all__ = ["MAX_TRIALS", "MIN_UPDATES", "StoredTrajectories", "StoredArrays", "EMPTY_READS", "record_stored", "stored_arrays",
-           "stored_reads", "entry_read", "zero_cum", "supports", "worthwhile", "flip_words", "relevant_nodes", "table_masks"]
+           "stored_reads", "read_schedule", "entry_read", "zero_cum", "score_cum", "EMPTY_STEPS", "supports", "worthwhile", "flip_words", "relevant_nodes", "table_masks"]
 
 MAX_TRIALS = 64
 """At most one 64-bit word of trials."""
@@ -64,7 +64,7 @@ class StoredTrajectories:
     perturbed: np.ndarray
     pchange: np.ndarray
     records: tuple = ()
-    """(is_input, Wiring, Trials, Physics) of the batch, built once for every re-simulation
+    """(is_input, Wiring -- a composed task's Wires --, Trials, Physics) of the batch, built once for every re-simulation
     (:func:`sim.incremental.resimulate.resimulate`, :func:`sim.incremental.speculate.resimulate_many`)."""
     entry: tuple | None = None
     """(key, records, entry point) of :func:`sim.incremental.resimulate.resimulate`'s compiled call, built on its first
@@ -84,13 +84,20 @@ class StoredTrajectories:
     relevant: np.ndarray | None = None
     """The free nodes with a path to an output node (:func:`relevant_nodes`), int64: only their states decide
     whether a re-simulated trial is back on the stored one."""
+    steps: np.ndarray | None = None
+    """A composed task's trajectories (:func:`record_stored` with ``task``): shape (T + 1, n), each step's score as
+    the task's kernel holds it (bool for 0/1 scores, float64 for others; row 0 unused), from which
+    :mod:`sim.incremental.composed` sums a candidate's phases in the kernel's order; None for the paper's passes,
+    which keep 0/1 scores as lane words (``score``)."""
 
 
 StoredArrays = namedtuple("StoredArrays", ["words", "pose", "score", "sums", "zcum", "phase", "sound", "perturbed", "pchange",
-                                           "readw", "relevant"])
+                                           "readw", "relevant", "steps"])
 """The arrays of :class:`StoredTrajectories` as one record for the compiled passes (:func:`stored_arrays`)."""
 EMPTY_READS = np.zeros((0, 0, 0), dtype=np.uint64)
 """The per-step reads where there are none (the synchronous update: reads follow from the stored states)."""
+EMPTY_STEPS = np.zeros((0, 0), dtype=np.bool_)
+"""The per-step scores where there are none (the paper's passes keep the scores as lane words)."""
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -124,6 +131,39 @@ def stored_reads(words, regs, is_input, node, row, k, valid, out):  # pragma: no
             else:
                 m &= ~w
         out[t] = m
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def read_schedule(St, regs, is_input, node, row, k, valid, synchronous, reads, breads, frontier):  # pragma: no cover - compiled
+    """Which lanes of the stored trajectories ``St`` read entry ``(node, row)``: at each step into ``reads`` (T + 1),
+    in each block into ``breads``, and, for each lane that reads it, the last step before its first read's block into
+    ``frontier`` (the steps up to which the candidate's scores are the stored ones; left as it is for the others).
+    Returns ``(affected, first_read, last_read)``: the lanes that read it, and the first and last step at which one
+    does (0 when none).  ``synchronous``: the entry a node reads follows from the state before the step
+    (:func:`stored_reads`); else the reads recorded with the stored trajectories (``St.readw``) are used."""
+    T = St.words.shape[0] - 1
+    if synchronous:
+        stored_reads(St.words, regs, is_input, node, row, k, valid, reads)
+    else:
+        for t in range(1, T + 1):
+            reads[t] = valid & St.readw[t, node, row]
+    affected = np.uint64(0)
+    first_read = 0
+    last_read = 0
+    for t in range(1, T + 1):
+        m = reads[t]
+        if m != 0:
+            breads[(t - 1) // BLOCK] |= m
+            fresh = m & ~affected
+            while fresh:
+                j, bit = lowest_lane(fresh)
+                fresh ^= bit
+                frontier[j] = checkpoint(t, T) - 1
+            affected |= m
+            if first_read == 0:
+                first_read = t
+            last_read = t
+    return affected, first_read, last_read
 
 
 @numba.njit(cache=True, nogil=True)
@@ -172,6 +212,30 @@ def zero_cum(score, phase, pchange, coef, out, first):  # pragma: no cover - com
         s = score[t]
         for j in range(n):
             acc[j] += cf[j] * np.float64(((s >> np.uint64(j)) & one) ^ one)
+            out[t, j] = acc[j]
+
+
+@numba.njit(cache=True, nogil=True)
+def score_cum(steps, phase, pchange, coef, out, first):  # pragma: no cover - compiled
+    """:func:`zero_cum` of per-step scores ``steps`` (T + 1, n; bool or float64): ``out[t, j]`` = the sum of
+    ``c_p * (1 - s)`` over trial j's steps 1..t, on from ``out[first - 1, j]`` (the lower bound's share of each step;
+    a bound, not an error, so any order of the sums serves)."""
+    T1 = steps.shape[0]
+    n = out.shape[1]
+    acc = np.zeros(n)
+    cf = np.zeros(n)
+    for j in range(n):
+        out[0, j] = 0.0
+        acc[j] = out[first - 1, j]
+        cf[j] = coef[j, phase[first, j]] if first < T1 else 0.0
+    for t in range(first, T1):
+        pc = pchange[t]
+        while pc:
+            j, bit = lowest_lane(pc)
+            pc ^= bit
+            cf[j] = coef[j, phase[t, j]]
+        for j in range(n):
+            acc[j] += cf[j] * (1.0 - steps[t, j])
             out[t, j] = acc[j]
 
 
@@ -262,14 +326,19 @@ def relevant_nodes(kn: KernelNetwork, coupling) -> np.ndarray:
     return reach
 
 
-def record_stored(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig) -> StoredTrajectories:
-    """Simulate every trial in full (with :mod:`sim.kernel`) and store the trajectories."""
+def record_stored(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, world: WorldConfig, task=None) -> StoredTrajectories:
+    """Simulate every trial in full and store the trajectories: with the paper's kernel (:mod:`sim.kernel`), or with
+    the kernel of ``task`` (a :class:`sim.tasks.ComposedTask`; its per-step scores kept in
+    :attr:`StoredTrajectories.steps` for :mod:`sim.incremental.composed`)."""
     n, T, N = batch.n, batch.steps, kn.n
     if n > MAX_TRIALS:
         raise ParameterError(f"Incremental re-simulation handles at most {MAX_TRIALS} trials; got {n}.")
     asynchronous = batch.draws is not None and batch.draws.scheme.mode != "synchronous"
     readw = np.zeros((T + 1, N, kn.tables.shape[1]), dtype=np.uint64) if asynchronous else None
-    sums, rec = record_steps(kn, batch, coupling, world, readw)
+    if task is None:
+        sums, rec = record_steps(kn, batch, coupling, world, readw)
+    else:
+        sums, _, _, _, rec, _ = task._kernel_call(kn, batch, record=True, track=readw is not None, bound=None, step_reads=readw)
     r_states, r_pose, r_score = rec.states, rec.pose, rec.score
     lanes = np.uint64(1) << np.arange(n, dtype=np.uint64)
     words = np.zeros((T + 1, N), dtype=np.uint64)
@@ -278,23 +347,34 @@ def record_stored(kn: KernelNetwork, batch: TrialBatch, coupling: Coupling, worl
     pose = np.zeros(((T - 1) // BLOCK + 1, 5, (n + 15) & ~15))
     pose[:, :, :n] = r_pose[:, ::BLOCK].transpose(1, 2, 0)
     score = np.zeros(T + 1, dtype=np.uint64)
-    score[1:] = np.bitwise_or.reduce(r_score.astype(np.uint64).T * lanes, axis=1)
     phase, sound, perturbed, pchange = _schedule(batch)
     zcum = np.zeros((T + 1, n))
-    zero_cum(score, phase, pchange, batch.coef, zcum, 1)
+    steps = None
+    if task is None:
+        score[1:] = np.bitwise_or.reduce(r_score.astype(np.uint64).T * lanes, axis=1)
+        zero_cum(score, phase, pchange, batch.coef, zcum, 1)
+    else:
+        steps = np.zeros((T + 1, n), dtype=np.bool_ if task.score_dtype == "u1" else np.float64)
+        steps[1:] = r_score.T if steps.dtype == np.float64 else r_score.T != 0
+        score_cum(steps, phase, pchange, batch.coef, zcum, 1)
     is_input = np.zeros(kn.n, dtype=np.bool_)
     is_input[list(coupling.input_nodes)] = True
-    records = (is_input, pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world))
+    if task is None:
+        records = (is_input, pr.wiring(coupling), pr.trial_arrays(batch), pr.physics(world))
+    else:  # (the task's input and output wires and its kernel's physics: sim.tasks.ComposedTask's composition)
+        _, _, wires, physics = task._composition
+        records = (is_input, wires, pr.trial_arrays(batch), physics)
     reach = relevant_nodes(kn, coupling)
     return StoredTrajectories(words, pose, score, sums, zcum, phase, sound, perturbed, pchange, records, flipw=flip_words(batch, N),
                               draws=draws_record(batch.draws) if asynchronous else None, readw=readw,
-                              relevant=np.array([i for i in kn.free if reach[i]], dtype=np.int64))
+                              relevant=np.array([i for i in kn.free if reach[i]], dtype=np.int64), steps=steps)
 
 
 def stored_arrays(stored: StoredTrajectories) -> StoredArrays:
     """The arrays of ``stored`` as the record the compiled passes read (:data:`EMPTY_READS` for no per-step reads)."""
     return StoredArrays(stored.words, stored.pose, stored.score, stored.sums, stored.zcum, stored.phase, stored.sound,
-                        stored.perturbed, stored.pchange, EMPTY_READS if stored.readw is None else stored.readw, stored.relevant)
+                        stored.perturbed, stored.pchange, EMPTY_READS if stored.readw is None else stored.readw, stored.relevant,
+                        EMPTY_STEPS if stored.steps is None else stored.steps)
 
 
 def table_masks(kn: KernelNetwork) -> np.ndarray:

@@ -81,8 +81,11 @@ class Task:
     DESCRIPTION: ClassVar[str] = ""
     COUPLING: ClassVar[type[CouplingBase]] = CouplingBase
     INCREMENTAL: ClassVar[bool] = False
-    """Whether :mod:`sim.incremental` (exact partial re-simulation) supports the task (written for the paper's physics:
-    ``clap-light`` only)."""
+    """Whether exact partial re-simulation (:mod:`sim.incremental`) holds for the task: its robot holds nothing beyond
+    its pose and its network's state, so a trial back on its stored pose and state stays on its stored trajectory.
+    True for every composed task (:class:`sim.tasks.ComposedTask`, whose parts are functions of the pose, the step
+    and the trial's draws); a task of another kind that cannot promise it leaves it False, and the design then uses
+    the read sets and early rejection alone."""
     SCORES_AT_MOST_ONE: ClassVar[bool] = True
     """Whether no step score exceeds 1 (every built-in score lies in [0, 1]): the assumption of early rejection, whose
     lower bound of a candidate's error counts each step still to come as a score of at most 1.  A task whose scores

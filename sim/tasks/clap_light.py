@@ -76,7 +76,6 @@ class ClapLight(ComposedTask):
     NAME: ClassVar[str] = "clap-light"
     DESCRIPTION: ClassVar[str] = "the paper's task: phototaxis until a clap, then antiphototaxis (sound + 4-bit light code)"
     COUPLING: ClassVar[type] = Coupling
-    INCREMENTAL: ClassVar[bool] = True
     SUCCESS_ERROR: ClassVar[float] = 0.25
     """*Assumed*: the paper's successful runs are well separated from the ≈ 0.5 'phototaxis only' ones."""
 

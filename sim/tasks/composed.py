@@ -11,8 +11,8 @@ the task's own (:meth:`element_values`).
 A task says which exact shortcuts of the descent hold for it (:meth:`~sim.tasks.Task.shortcuts`): the read-set
 shortcut (a flip of an entry no trial read changes nothing) holds for every task and is always used; early
 rejection where no step score exceeds 1 (:attr:`~sim.tasks.Task.SCORES_AT_MOST_ONE`, checked by the readable
-runner); the exact partial re-simulation of :mod:`sim.incremental` is written for the paper's ``clap-light``
-physics and is used only where :attr:`~sim.tasks.Task.INCREMENTAL` says so.
+runner); and exact partial re-simulation (:attr:`~sim.tasks.Task.INCREMENTAL`, true here), which
+:mod:`sim.incremental.composed` builds from the same parts as the kernel.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from collections import namedtuple
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -138,6 +138,9 @@ class ComposedTask(Task):
     """The trial distribution (default: the paper's)."""
     coupling: CouplingBase | None = None
     """Which nodes play the roles (default: the :attr:`~sim.tasks.Task.COUPLING`'s default numbering)."""
+
+    INCREMENTAL: ClassVar[bool] = True
+    """Exact partial re-simulation holds (:mod:`sim.incremental.composed`): the parts keep no state of their own."""
 
     def __post_init__(self) -> None:
         if self.coupling is None:

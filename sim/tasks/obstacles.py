@@ -75,7 +75,6 @@ class Obstacles(ComposedTask):
     NAME: ClassVar[str] = "obstacles"
     DESCRIPTION: ClassVar[str] = "obstacle avoidance: go straight, fast, away from walls and obstacles (8 IR proximity bits)"
     COUPLING: ClassVar[type] = ProxCoupling
-    INCREMENTAL: ClassVar[bool] = False
     SUCCESS_ERROR: ClassVar[float] = 0.5
     """*Assumed*, as the adaptation study of docs/studies.md (the hand-made avoider's median test error is about 0.65)."""
 

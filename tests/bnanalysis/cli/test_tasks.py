@@ -24,8 +24,7 @@ def test_tasks_lists_every_task(capsys):
     out = capsys.readouterr().out
     assert "    role      right (output, 1 wide): default nodes x10" in out and "    score     s_t = (1 - pmax)" in out
     shortcuts = [line.split(None, 1)[1] for line in out.splitlines() if line.startswith("    shortcuts ")]
-    assert shortcuts == ["read sets, early rejection, partial re-simulation (exact, in design runs)",
-                         "read sets, early rejection (exact, in design runs)", "read sets, early rejection (exact, in design runs)"]
+    assert shortcuts == ["read sets, early rejection, partial re-simulation (exact, in design runs)"] * 3
 
 
 def test_record_any_task_and_bad_task(tmp_path, capsys):

@@ -397,7 +397,8 @@ def test_a_task_whose_scores_exceed_one_says_so_and_designs_without_early_reject
                                              r"SCORES_AT_MOST_ONE = False"):
         mod.Doubled().reference(net, specs)
     free = mod.Free()
-    assert free.shortcuts() == ("read sets",) and mod.North().shortcuts() == ("read sets", "early rejection")
+    assert free.shortcuts() == ("read sets", "partial re-simulation")
+    assert mod.North().shortcuts() == ("read sets", "early rejection", "partial re-simulation")
     assert free.reference(net, specs).equals(free.simulate(net, specs))
     kn, batch = free.kernel_network(net), free.batch(specs, 6)
     ev = FlipEvaluator(kn, free.coupling, free.world, task=free)
