@@ -31,6 +31,10 @@ One optional part, for a task whose sensors can be noisy (the world's ``sensor_n
     ``values`` and ``bits`` in place (the paper's task shifts the light sector, then encodes it again).  A task
     without it refuses a ``sensor_noise`` above 0.
 
+The parts must keep no state: what each returns and writes depends only on its arguments (it does not edit ``E``
+or keep anything between calls).  The kernel, the readable runner and the design's partial re-simulation
+(:mod:`sim.incremental.composed`, which restarts a robot from its stored pose) all rely on it.
+
 ``E`` is the task's *elements* record (:meth:`sim.tasks.composed.ComposedTask.element_values`): a named tuple of
 numbers and arrays, built once, that the parts read (``E.light_x``, ``E.boxes``, ...).
 """
