@@ -7,20 +7,24 @@ parts give, bit for bit (tests check it), at the speed of loops written for vect
 
 from __future__ import annotations
 
-from sim._kernels.primitives import lane_moves, lane_sectors, light_words, sense as shifted
+from sim._kernels.primitives import code_words, lane_codes, lane_moves, lane_sectors, light_words, sense as shifted
 
 __all__ = ["sense_lanes", "move_lanes"]
 
 
 def sense_lanes(xs, ys, cs, sn, m, t, snd, E, inputs, words, reading, vals, lbits, scratch, wscratch, tr, sel, c0, noisy):
-    """:func:`sim.tasks.clap_light.sense` (and ``noise``) of every lane at once: the sectors in one SIMD loop, their
-    codes' bit planes as words.  (The sectors are not kept in ``vals``: the trace decodes them from the recorded
-    light bits, and a store loop here, even under a branch, cost the kernel 5 %.)"""
-    lane_sectors(xs, ys, cs, sn, m, E, scratch)
+    """:func:`sim.tasks.clap_light.sense` (and ``noise``) of every lane at once: the sectors' codes in one SIMD loop
+    (noiseless; with noise the sectors, shifted by the trial's draws, then coded), their bit planes as words.  (The
+    sectors are not kept in ``vals``: the trace decodes them from the recorded light bits, and a store loop here,
+    even under a branch, cost the kernel 5 %.)"""
     if noisy is not None:
+        lane_sectors(xs, ys, cs, sn, m, E, scratch)
         for j in range(m):
             scratch[j] = shifted(scratch[j], tr.sector_offset[sel[c0 + j], t - 1])
-    light_words(scratch, m, E.cv, wscratch)
+        light_words(scratch, m, E.cv, wscratch)
+    else:
+        lane_codes(xs, ys, cs, sn, m, E, E.nib, scratch)
+        code_words(scratch, m, wscratch)
     words[inputs[0]] = snd
     for b in range(4):
         words[inputs[1 + b]] = wscratch[b]

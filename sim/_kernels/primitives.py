@@ -41,7 +41,7 @@ __all__ = [
     "drive", "sense_light", "advance_phase", "event_words", "score", "tree3", "node_value", "all_k3", "update", "pack3", "update3",
     "pack3v", "update3v",
     "track_node", "track_reads", "flush_reads",
-    "lanes", "lane_sectors", "code_values", "light_words", "lane_word", "popcount", "lane_wheels", "lane_moves",
+    "lanes", "lane_sectors", "code_values", "light_words", "code_nibbles", "lane_codes", "code_words", "lane_word", "popcount", "lane_wheels", "lane_moves",
     "wheel_speeds", "table_masks", "record_final", "errors_of_sums",
 ]
 
@@ -408,6 +408,54 @@ def code_values(code):  # pragma: no cover - compiled
         for b in range(4):
             cv[b] |= np.uint64(code[k, b]) << np.uint64(k)
     return cv
+
+
+@numba.njit(cache=True, nogil=True)
+def code_nibbles(code):  # pragma: no cover - compiled
+    """The code table as one integer of 4-bit entries: bit ``4 k + b`` is ``code[k, b]`` (bit ``b`` of sector ``k``'s
+    code; sectors 0..8 of a (9, 4) table), uint64."""
+    out = np.uint64(0)
+    for k in range(code.shape[0]):
+        for b in range(4):
+            out |= np.uint64(code[k, b]) << np.uint64(4 * k + b)
+    return out
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def lane_codes(xs, ys, cs, sn, m, P, nib, codes):  # pragma: no cover - compiled
+    """``codes[j]`` = the 4-bit code of the light sector of lane ``j < m`` (noiseless; ``nib``: :func:`code_nibbles`),
+    the code looked up in the sectors' SIMD loop by a shift of ``nib``: what :func:`light_words` of
+    :func:`lane_sectors` gives, with :func:`code_words`, and a tenth of a kernel step less (docs/performance.md)."""
+    lx = P.light_x
+    ly = P.light_y
+    u = np.uint64(nib)
+    for j in range(lanes(m)):
+        sec = sector(xs[j], ys[j], cs[j], sn[j], lx, ly)
+        codes[j] = np.int64((u >> np.uint64(4 * sec)) & np.uint64(15))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def code_words(codes, m, out):  # pragma: no cover - compiled
+    """``out[b]`` = the word whose lane ``j < m`` is bit ``b`` of ``codes[j]`` (lanes >= m: 0): the codes' bit planes,
+    16 lanes per vector compare (:func:`sim._kernels.lane_masks.planes16`)."""
+    one = np.uint64(1)
+    p0 = np.uint64(0)
+    p1 = np.uint64(0)
+    p2 = np.uint64(0)
+    p3 = np.uint64(0)
+    low16 = np.uint64(0xFFFF)
+    for c in range(0, lanes(m), 16):
+        v = planes16(codes, c)
+        sh = np.uint64(c)
+        p0 |= (v & low16) << sh
+        p1 |= ((v >> np.uint64(16)) & low16) << sh
+        p2 |= ((v >> np.uint64(32)) & low16) << sh
+        p3 |= (v >> np.uint64(48)) << sh
+    valid = FULL if m == 64 else (one << np.uint64(m)) - one
+    out[0] = p0 & valid
+    out[1] = p1 & valid
+    out[2] = p2 & valid
+    out[3] = p3 & valid
 
 
 @numba.njit(cache=True, nogil=True, inline="always")

@@ -118,6 +118,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, St, S, use_bound, bo
     sc = np.zeros(64, dtype=np.bool_)
     lwords = np.zeros(4, dtype=np.uint64)
     cv = pr.code_values(W.code)
+    nib = pr.code_nibbles(W.code)
     L = pr.lanes(n)
     # the other update schemes (sim._kernels.update_kernel.scheme_update on the active lanes, reads tracked per step)
     pm = np.zeros(N, dtype=np.uint64)
@@ -229,12 +230,14 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, St, S, use_bound, bo
                 for b in range(4):
                     if (cv[b] >> np.uint64(sec)) & one:
                         lwords[b] |= bit
-        else:
+        elif P.noisy:
             pr.lane_sectors(xs, ys, cs, sn, n, P, secs)
-            if P.noisy:
-                for j in range(n):
-                    secs[j] = pr.sense(secs[j], tr.sector_offset[j, t - 1])
+            for j in range(n):
+                secs[j] = pr.sense(secs[j], tr.sector_offset[j, t - 1])
             pr.light_words(secs, n, cv, lwords)
+        else:  # (the codes looked up in the sectors' loop: pr.lane_codes)
+            pr.lane_codes(xs, ys, cs, sn, n, P, nib, secs)
+            pr.code_words(secs, n, lwords)
         keep = ~active
         words[W.sound] = (words[W.sound] & keep) | (St.sound[t] & active)
         for b in range(4):

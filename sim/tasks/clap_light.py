@@ -113,12 +113,14 @@ class ClapLight(ComposedTask):
                      move_lanes=move_lanes)
 
     def element_values(self) -> dict[str, Any]:
-        """The light code of sector k at index k (index 0 unused), the same as the lane stages take it, and the two
-        noiseless pivots' constants."""
-        from sim._kernels.primitives import code_values, pivot_table
+        """The light code of sector k at index k (index 0 unused), the same as the lane stages take it (``cv``:
+        :func:`~sim._kernels.primitives.code_values`; ``nib``: :func:`~sim._kernels.primitives.code_nibbles`), and
+        the two noiseless pivots' constants."""
+        from sim._kernels.primitives import code_nibbles, code_values, pivot_table
 
-        return {"code": np.array((0, *LIGHT_CODES[self.coupling.light_code]), dtype=np.int64),
-                "cv": code_values(np.ascontiguousarray(self.coupling.code_table, dtype=np.uint8)), "pivots": pivot_table(self.world)}
+        table = np.ascontiguousarray(self.coupling.code_table, dtype=np.uint8)
+        return {"code": np.array((0, *LIGHT_CODES[self.coupling.light_code]), dtype=np.int64), "cv": code_values(table),
+                "nib": int(code_nibbles(table)), "pivots": pivot_table(self.world)}
 
     def input_columns(self) -> tuple[str, ...]:
         """None beyond the paper's ``sector`` and ``sound`` columns."""
