@@ -136,7 +136,7 @@ def _run(net, W, tr, P, D, rec, opt, T, noisy):  # pragma: no cover - compiled
                 if vec:  # (the choices written out here, not in a helper: see sim._kernels.primitives.update3)
                     pr.update3v(words, pv)
                 elif k3:
-                    pr.update3(words, pk, free, nf)
+                    pr.update3(words, pk, nf)
                 else:
                     pr.update(words, new, regs, kdeg, masks, free, buf)
                     for i in range(N):

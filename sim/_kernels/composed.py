@@ -213,7 +213,7 @@ def run(net, A, E, tr, P, D, rec, opt, T, noisy, kinds):  # pragma: no cover - c
                 if vec:
                     pr.update3v(words, pv)
                 elif k3:
-                    pr.update3(words, pk, free, nf)
+                    pr.update3(words, pk, nf)
                 else:
                     pr.update(words, new, regs, kdeg, masks, free, buf)
                     for i in range(N):

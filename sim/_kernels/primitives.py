@@ -305,18 +305,20 @@ def pack3(regs, masks, free):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def update3(words, pk, free, nf):  # pragma: no cover - compiled
+def update3(words, pk, nf):  # pragma: no cover - compiled
     """One synchronous update of bit-sliced ``words``, in place, when every free node has in-degree 3.
 
     The same multiplexer tree as :func:`tree3`, written as ``a ^ ((a ^ b) & x)`` (= ``(x & b) | (~x & a)``
     bit for bit) on the rows of :func:`pack3`: one contiguous row per node and two operations per
-    multiplexer of the first level.  ``nf``: scratch of length F (``free.size``).
+    multiplexer of the first level.  ``nf``: scratch of length F (the free nodes, ``pk``'s rows).
 
     The kernels choose between this and :func:`update` once per call (:func:`all_k3`) and write the choice
     out in their step loop: the same choice inside a helper function inlined into that loop made a kernel
     step 1.35 x slower (656 against 481 ns, docs/performance.md).
     """
-    for fi in range(free.size):
+    F = pk.shape[0]  # (the free nodes' count from the rows, no array of them: two loops over an array argument's size
+    # kept numba from pruning its arguments' reference counts, atomic decrements in every step: 5 % of a kernel step)
+    for fi in range(F):
         x2 = words[pk[fi, 2]]
         x1 = words[pk[fi, 1]]
         x0 = words[pk[fi, 0]]
@@ -327,7 +329,7 @@ def update3(words, pk, free, nf):  # pragma: no cover - compiled
         m03 = m01 ^ ((m01 ^ m23) & x1)
         m47 = m45 ^ ((m45 ^ m67) & x1)
         nf[fi] = m03 ^ ((m03 ^ m47) & x0)
-    for fi in range(free.size):
+    for fi in range(F):
         words[pk[fi, 11]] = nf[fi]
 
 

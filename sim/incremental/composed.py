@@ -170,7 +170,7 @@ def resim(node, row, net, is_input, A, E, tr, P, FW, D, tabs, St, S, use_bound, 
             if vec:
                 pr.update3v(words, pv)
             elif k3:
-                pr.update3(words, pk, free, nf)
+                pr.update3(words, pk, nf)
             else:
                 pr.update(words, new, regs, kdeg, masks, free, buf)
                 for i in range(N):

@@ -246,7 +246,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, St, S, use_bound, bo
             if vec:  # (the choices written out here, not in a helper: see sim._kernels.primitives.update3)
                 pr.update3v(words, pv)
             elif k3:
-                pr.update3(words, pk, free, nf)
+                pr.update3(words, pk, nf)
             else:
                 pr.update(words, new, regs, kdeg, masks, free, buf)
                 for i in range(N):

@@ -267,7 +267,7 @@ def _resim_many(cands, net, is_input, W, tr, P, St, use_bound, bound_total):  # 
         if vec:  # (the choices written out here, not in a helper: see sim._kernels.primitives.update3)
             pr.update3v(words, pv)
         elif k3:
-            pr.update3(words, pk, free, nf)
+            pr.update3(words, pk, nf)
         else:
             pr.update(words, new, regs, kdeg, masks, free, buf)
             for i in range(N):

@@ -38,7 +38,7 @@ def _updates(words, regs, kdeg, masks, free):
     k3 = pr.all_k3(kdeg, free)
     b = words.copy()
     if k3:
-        pr.update3(b, pr.pack3(regs, masks, free), free, np.zeros(free.size, dtype=np.uint64))
+        pr.update3(b, pr.pack3(regs, masks, free), np.zeros(free.size, dtype=np.uint64))
     return new, b, k3
 
 

@@ -31,7 +31,7 @@ HAS_AVX512 = vector_target().avx512
 def _both(words, regs, masks, free, n):
     """(update3's words, the vector update's words, the rows' count of pack_rows, that of pack) from the same words."""
     a = words.copy()
-    pr.update3(a, pr.pack3(regs, masks, free), free, np.zeros(free.size, dtype=np.uint64))
+    pr.update3(a, pr.pack3(regs, masks, free), np.zeros(free.size, dtype=np.uint64))
     b = words.copy()
     rows = su.pack_rows(regs, masks, free, n)
     if rows.shape[0] > 0:
