@@ -74,10 +74,11 @@ def resim(node, row, net, is_input, A, E, tr, P, FW, D, tabs, St, S, use_bound, 
     words = np.zeros(N, dtype=np.uint64)
     new = np.zeros(N, dtype=np.uint64)
     buf = np.zeros(masks.shape[1], dtype=np.uint64)
+    upd = St.relevant  # (only the nodes that reach an output are updated, as in sim.incremental.resimulate)
     k3 = pr.all_k3(kdeg, free)
-    pv = pr.pack3v(regs, masks, free, N) if k3 else np.zeros((0, 8), dtype=np.uint64)
+    pv = pr.pack3v(regs, masks, upd, N) if k3 and upd.size > 0 else np.zeros((0, 8), dtype=np.uint64)
     vec = pv.shape[0] > 0
-    pk = pr.pack3(regs, masks, free) if k3 and not vec else np.zeros((0, 12), dtype=np.uint64)
+    pk = pr.pack3(regs, masks, upd) if k3 and not vec else np.zeros((0, 12), dtype=np.uint64)
     nf = np.zeros(free.size, dtype=np.uint64)
     pm = np.zeros(N, dtype=np.uint64)
     mt = np.zeros(masks.shape[1], dtype=np.uint64)
@@ -172,7 +173,7 @@ def resim(node, row, net, is_input, A, E, tr, P, FW, D, tabs, St, S, use_bound, 
             elif k3:
                 pr.update3(words, pk, nf)
             else:
-                pr.update(words, new, regs, kdeg, masks, free, buf)
+                pr.update(words, new, regs, kdeg, masks, upd, buf)
                 for i in range(N):
                     words[i] = new[i]
             if FW is not None:

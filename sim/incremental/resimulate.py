@@ -101,9 +101,12 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, St, S, use_bound, bo
     words = np.zeros(N, dtype=np.uint64)
     new = np.zeros(N, dtype=np.uint64)
     buf = np.zeros(masks.shape[1], dtype=np.uint64)
+    # only the nodes that reach an output are updated: the others change no score, and their stored states may lag
+    # (sim.incremental.stored.relevant_nodes); a quarter fewer updates in a paper network with 4 of its 15 free nodes cut off
+    upd = St.relevant
     k3 = pr.all_k3(kdeg, free)
-    pk = pr.pack3(regs, masks, free) if k3 else np.zeros((0, 12), dtype=np.uint64)
-    pv = pr.pack3v(regs, masks, free, N) if k3 else np.zeros((0, 8), dtype=np.uint64)  # (empty: update3)
+    pk = pr.pack3(regs, masks, upd) if k3 else np.zeros((0, 12), dtype=np.uint64)
+    pv = pr.pack3v(regs, masks, upd, N) if k3 and upd.size > 0 else np.zeros((0, 8), dtype=np.uint64)  # (empty: update3)
     vec = pv.shape[0] > 0
     nf = np.zeros(free.size, dtype=np.uint64)
     xs = np.zeros(64)
@@ -248,7 +251,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, St, S, use_bound, bo
             elif k3:
                 pr.update3(words, pk, nf)
             else:
-                pr.update(words, new, regs, kdeg, masks, free, buf)
+                pr.update(words, new, regs, kdeg, masks, upd, buf)
                 for i in range(N):
                     words[i] = new[i]
             if FW is not None:  # (a specialisation of its own: numba prunes this for None)
