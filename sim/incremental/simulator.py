@@ -20,7 +20,7 @@ from sim.incremental.composed import resimulate_task
 from sim.incremental.resimulate import Resimulation, commit, new_scratch, resimulate
 from sim.incremental.speculate import max_candidates, resimulate_many
 from sim.incremental.stored import entry_read, record_stored, table_masks
-from sim.kernel import KernelNetwork, errors_of
+from sim.kernel import BOUND_MARGIN, KernelNetwork, errors_of, interruptible
 from sim.trials import TrialBatch
 from sim.world import WorldConfig
 
@@ -60,6 +60,9 @@ class IncrementalSimulator:
         self._masks = table_masks(kn)
         self._scratch = new_scratch(self._stored)
         self._pending: tuple[int, int, Resimulation | None] | None = None
+        # the paper's pass entered directly after its first call (its compiled entry and records stay those of this
+        # simulator's network, masks and scratch arrays, which it keeps for its life): a sixth of a propose's Python
+        self._fast: tuple | None = None
 
     @property
     def trial_errors(self) -> np.ndarray:
@@ -99,7 +102,15 @@ class IncrementalSimulator:
         (most candidates are rejected): :meth:`commit` re-simulates an accepted one.
         """
         self._hold(node, row, None)
-        res = self._resimulate(node, row, bound, keep=False)
+        fast = self._fast
+        if fast is None:
+            res = self._resimulate(node, row, bound, keep=False)
+            if self._task is None:  # (the compiled entry and its records, for the next calls: see _fast)
+                self._fast = (self._stored.entry[2], self._stored.entry[1], self._batch.n)
+        else:
+            entry, rec, n = fast
+            out = interruptible(entry, node, row, *rec, bound is not None, 0.0 if bound is None else (bound + BOUND_MARGIN) * n, False)
+            res = Resimulation(out[0], int(out[1]), bool(out[2]), out[3], out[4], out[5], False)
         self._pending = (int(node), int(row), res)
         return res
 
