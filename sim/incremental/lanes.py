@@ -11,7 +11,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["BLOCK", "SPARSE", "checkpoint", "lowest_lane", "next_read", "tally", "join_poses", "bound_of", "largest_coef"]
+__all__ = ["BLOCK", "SPARSE", "checkpoint", "lowest_lane", "next_read", "tally", "add_word", "lane_count", "flush_counts", "flush_lane", "count_step", "join_poses",
+           "bound_of", "largest_coef"]
 
 SPARSE = 3
 """With at most this many active lanes a step runs lane by lane; with more, every lane in SIMD loops (both exact).
@@ -78,6 +79,62 @@ def tally(dcnt, lz, cf, sc, stored, active, zeros, L):  # pragma: no cover - com
         sh = np.uint64(j)
         dcnt[j] += (np.int64(sc[j]) - np.int64((stored >> sh) & one)) * np.int64((active >> sh) & one)
         lz[j] += cf[j] * np.float64((zeros >> sh) & one)
+
+
+# A pass's per-lane tallies between two blocks' first steps as word counters (:func:`count_step`): each step adds its
+# lanes' score changes and zeros to three 4-bit bit-sliced counters (each of four words, bit j = lane j), a few word
+# operations instead of a loop over the lanes; the counts go into ``dcnt`` and ``lz`` at a block's first step (at
+# most 8 steps: BLOCK), before a lane's phase change, a bound's check and the end (:func:`flush_counts`,
+# :func:`flush_lane`).  The phase sums come out the same integers; ``lz``'s sums, which only bound the error from
+# below, round differently from adding ``cf[j]`` at every zero (far below the bound's margin).
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def add_word(c0, c1, c2, c3, w):  # pragma: no cover - compiled
+    """The 4-bit counters (bit j of ``c0 .. c3``: lane j's count) plus the lanes of ``w`` (a count stays below 16)."""
+    k0 = c0 & w
+    c0 ^= w
+    k1 = c1 & k0
+    c1 ^= k0
+    k2 = c2 & k1
+    c2 ^= k1
+    return c0, c1, c2, c3 | k2
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def lane_count(c0, c1, c2, c3, sh):  # pragma: no cover - compiled
+    """Lane ``sh``'s count in the 4-bit counters ``c0 .. c3``."""
+    one = np.uint64(1)
+    return (((c0 >> sh) & one) | (((c1 >> sh) & one) << one) | (((c2 >> sh) & one) << np.uint64(2))
+            | (((c3 >> sh) & one) << np.uint64(3)))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def flush_counts(dcnt, lz, cf, C, L):  # pragma: no cover - compiled
+    """For the lanes ``j < L``: ``dcnt[j]`` += the count of up minus the count of down changes, ``lz[j]`` += ``cf[j]``
+    times the count of zeros (``C``: the 12 counter words, up, down, zeros; the caller clears them)."""
+    for j in range(L):
+        sh = np.uint64(j)
+        dcnt[j] += np.int64(lane_count(C[0], C[1], C[2], C[3], sh)) - np.int64(lane_count(C[4], C[5], C[6], C[7], sh))
+        lz[j] += cf[j] * np.float64(lane_count(C[8], C[9], C[10], C[11], sh))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def flush_lane(dcnt, lz, cf, C, j, bit):  # pragma: no cover - compiled
+    """:func:`flush_counts` of lane ``j`` alone (``bit``: its bit), its counts cleared."""
+    sh = np.uint64(j)
+    dcnt[j] += np.int64(lane_count(C[0], C[1], C[2], C[3], sh)) - np.int64(lane_count(C[4], C[5], C[6], C[7], sh))
+    lz[j] += cf[j] * np.float64(lane_count(C[8], C[9], C[10], C[11], sh))
+    for k in range(12):
+        C[k] &= ~bit
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def count_step(C, up, down, zeros):  # pragma: no cover - compiled
+    """Add a step's lanes to the counters ``C``: those whose score went up (0 stored, 1 now), down, and the zeros."""
+    C[0], C[1], C[2], C[3] = add_word(C[0], C[1], C[2], C[3], up)
+    C[4], C[5], C[6], C[7] = add_word(C[4], C[5], C[6], C[7], down)
+    C[8], C[9], C[10], C[11] = add_word(C[8], C[9], C[10], C[11], zeros)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")

@@ -32,7 +32,8 @@ from sim._kernels import primitives as pr
 from sim._kernels.primitives import FULL as _FULL
 from sim._kernels.update_kernel import scheme_update
 from sim.coupling import Coupling
-from sim.incremental.lanes import BLOCK, SPARSE, bound_of, checkpoint, join_poses, largest_coef, lowest_lane, next_read, tally
+from sim.incremental.lanes import (BLOCK, SPARSE, bound_of, checkpoint, count_step, flush_counts, flush_lane, join_poses, largest_coef,
+                                  lowest_lane, next_read)
 from sim.incremental.stored import EMPTY_READS, EMPTY_STEPS, StoredTrajectories, read_schedule, score_cum, stored_arrays, zero_cum
 from sim.kernel import BOUND_MARGIN, KernelNetwork, entry_point, interruptible
 from sim.trials import TrialBatch
@@ -136,6 +137,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, St, S, use_bound, bo
         return sums, affected, True, 0, first, 0
     dcnt = np.zeros(64, dtype=np.int64)
     lz = np.zeros(64)
+    C = np.zeros(12, dtype=np.uint64)  # the counts since the last block's first step (sim.incremental.lanes.count_step)
     cf = np.zeros(64)
     for j in range(n):
         cf[j] = tr.coef[j, St.phase[first, j]]
@@ -153,6 +155,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, St, S, use_bound, bo
         while pcw:
             j, bit = lowest_lane(pcw)
             pcw ^= bit
+            flush_lane(dcnt, lz, cf, C, j, bit)
             sums[j, St.phase[t - 1, j]] += dcnt[j]
             dcnt[j] = 0
             cf[j] = tr.coef[j, St.phase[t, j]]
@@ -167,6 +170,8 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, St, S, use_bound, bo
         check = (t - 1) % BLOCK == 0
         if check:  # a block's first step: merges (lanes back on the stored trajectory that do not read the entry in the block), joins
             q = (t - 1) // BLOCK
+            flush_counts(dcnt, lz, cf, C, L)  # (the counters hold at most a block's steps)
+            C[:] = 0
             if active != 0:
                 diff = np.uint64(0)  # (the relevant nodes alone decide: relevant_nodes)
                 for fi in range(St.relevant.size):
@@ -284,11 +289,14 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, St, S, use_bound, bo
         if keep:
             S.score[t] = sw
         zeros = active & ~sw
-        tally(dcnt, lz, cf, sc, St.score[t], active, zeros, L)
+        old = St.score[t]
+        count_step(C, sw & ~old, zeros & old, zeros)
         simulated += pr.popcount(active)
         if use_bound:
             est += pr.popcount(zeros) * cmax
             if est > slack:
+                flush_counts(dcnt, lz, cf, C, L)
+                C[:] = 0
                 bnd = bound_of(lb, lz, 0, n)
                 if bnd > bound_total:
                     for j in range(n):
@@ -296,6 +304,7 @@ def _resim(node, row, net, is_input, W, tr, P, FW, D, tabs, St, S, use_bound, bo
                     return sums, affected, True, simulated, first, last_active
                 slack = bound_total - bnd
                 est = 0.0
+    flush_counts(dcnt, lz, cf, C, L)
     for j in range(n):
         sums[j, St.phase[tnow, j]] += dcnt[j]
     return sums, affected, False, simulated, first, last_active
