@@ -14,9 +14,9 @@ active ones).  The phase score sums it returns are exactly those of a full simul
 trajectories.
 
 Every step computes the physics of all lanes with the SIMD lane loops of :mod:`sim._kernels.primitives` (the
-lanes not active are computed and ignored: cheaper than picking them out), and the score changes and zeros of
-every lane in SIMD loops too (:func:`sim.incremental.lanes.tally`); per lane it handles only the merge, the pose of
-a lane that joins and a phase change.
+lanes not active are computed and ignored: cheaper than picking them out), updates only the nodes that reach an
+output, and counts the lanes' score changes and zeros in word counters (:func:`sim.incremental.lanes.count_step`);
+per lane it handles only the merge, the pose of a lane that joins and a phase change.
 """
 
 from __future__ import annotations
