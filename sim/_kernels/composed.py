@@ -47,7 +47,7 @@ from sim._kernels import primitives as pr
 from sim._kernels.primitives import FULL
 from sim._kernels.update_kernel import scheme_update
 
-__all__ = ["Wires", "CRecord", "KEEP_DAYS", "compose", "composed_kernel", "kernel_dir", "run", "default_sense_lanes", "default_move_lanes",
+__all__ = ["Wires", "CRecord", "KEEP_DAYS", "LANE_PARTS", "compose", "composed_kernel", "kernel_dir", "run", "default_sense_lanes", "default_move_lanes",
            "drive_any"]
 
 Wires = namedtuple("Wires", ["inputs", "outputs"])
@@ -63,42 +63,50 @@ sense = actuate = constrain = score = noise = None  # the task's parts: set in e
 sense_lanes = move_lanes = None  # the lane stages: the task's own, or the defaults below (composed_kernel)
 
 
+def sense_lane(xs, ys, cs, sn, j, g, t, clapped, E, inputs, words, reading, vals, lbits, tr, noisy, bit):  # pragma: no cover - compiled
+    # lane j's (trial g's) sense at its pose (and its noise, in a noisy world): its bits into the input words (cleared
+    # at its bit by the caller), its reading and values kept for the score and the record
+    reading[j] = sense(xs[j], ys[j], cs[j], sn[j], t, clapped, E, vals[j], lbits[j])
+    if noisy is not None:
+        noise(tr.sector_offset[g, t - 1], vals[j], lbits[j], E)
+    for b in range(inputs.size):
+        if lbits[j, b]:
+            words[inputs[b]] |= bit
+
+
+def move_lane(xs, ys, ths, cs, sn, j, g, words, outputs, E, P, tr, t, phase, reading, lbits, outs):  # pragma: no cover - compiled
+    # lane j's (trial g's) outputs -> actuate (times the trial's wheel factors under noise) -> move -> constrain; its score
+    one = np.uint64(1)
+    sh = np.uint64(j)
+    for k in range(outputs.size):
+        outs[k] = (words[outputs[k]] >> sh) & one
+    vl, vr = actuate(outs, E)
+    if P.noisy:
+        vl = vl * tr.wheel_factor[g, t - 1, 0]
+        vr = vr * tr.wheel_factor[g, t - 1, 1]
+    x0 = xs[j]
+    y0 = ys[j]
+    nx, ny, ths[j], cs[j], sn[j] = drive_any(x0, y0, ths[j], cs[j], sn[j], vl, vr, P)
+    x1, y1, blocked = constrain(x0, y0, nx, ny, E)
+    xs[j] = x1
+    ys[j] = y1
+    return score(x0, y0, x1, y1, outs, reading[j], lbits[j], blocked, phase, E)
+
+
 def default_sense_lanes(xs, ys, cs, sn, m, t, snd, E, inputs, words, reading, vals, lbits, scratch, wscratch, tr, sel, c0, noisy):  # pragma: no cover - compiled
-    # every lane's sense at its pose (and its noise, in a noisy world): its bits into the input words, its reading and
-    # values kept for the score and the record
+    # every lane's sense_lane
     one = np.uint64(1)
     for b in range(inputs.size):
         words[inputs[b]] = np.uint64(0)
     for j in range(m):
-        clapped = ((snd >> np.uint64(j)) & one) != 0
-        reading[j] = sense(xs[j], ys[j], cs[j], sn[j], t, clapped, E, vals[j], lbits[j])
-        if noisy is not None:
-            noise(tr.sector_offset[sel[c0 + j], t - 1], vals[j], lbits[j], E)
         bit = one << np.uint64(j)
-        for b in range(inputs.size):
-            if lbits[j, b]:
-                words[inputs[b]] |= bit
+        sense_lane(xs, ys, cs, sn, j, sel[c0 + j], t, (snd & bit) != 0, E, inputs, words, reading, vals, lbits, tr, noisy, bit)
 
 
 def default_move_lanes(xs, ys, ths, cs, sn, m, words, outputs, E, P, tr, sel, c0, t, ph, par, reading, lbits, outs, sc):  # pragma: no cover - compiled
-    # every lane's outputs -> actuate (times the trial's wheel factors under noise) -> move -> constrain -> score
-    one = np.uint64(1)
+    # every lane's move_lane
     for j in range(m):
-        g = sel[c0 + j]
-        sh = np.uint64(j)
-        for k in range(outputs.size):
-            outs[k] = (words[outputs[k]] >> sh) & one
-        vl, vr = actuate(outs, E)
-        if P.noisy:
-            vl = vl * tr.wheel_factor[g, t - 1, 0]
-            vr = vr * tr.wheel_factor[g, t - 1, 1]
-        x0 = xs[j]
-        y0 = ys[j]
-        nx, ny, ths[j], cs[j], sn[j] = drive_any(x0, y0, ths[j], cs[j], sn[j], vl, vr, P)
-        x1, y1, blocked = constrain(x0, y0, nx, ny, E)
-        xs[j] = x1
-        ys[j] = y1
-        sc[j] = score(x0, y0, x1, y1, outs, reading[j], lbits[j], blocked, ph[j], E)
+        sc[j] = move_lane(xs, ys, ths, cs, sn, j, sel[c0 + j], words, outputs, E, P, tr, t, ph[j], reading, lbits, outs)
 
 
 def run(net, A, E, tr, P, D, rec, opt, T, noisy, kinds):  # pragma: no cover - compiled (a template: see composed_kernel)
@@ -297,7 +305,10 @@ def kernel_dir() -> Path:
     raise OSError("no writable folder for the composed kernels (tried the cache home and the temporary directory)")
 
 
-_TEMPLATE = "\n\n".join(textwrap.dedent(inspect.getsource(f)) for f in (default_sense_lanes, default_move_lanes, run))
+LANE_PARTS = "\n\n".join(textwrap.dedent(inspect.getsource(f)) for f in (sense_lane, move_lane))
+"""The source of one lane's sense and move from the parts, for every template composed with them (the batch kernel's
+default lane stages, :mod:`sim.incremental.composed`'s re-simulation)."""
+_TEMPLATE = LANE_PARTS + "\n\n" + "\n\n".join(textwrap.dedent(inspect.getsource(f)) for f in (default_sense_lanes, default_move_lanes, run))
 
 
 KEEP_DAYS = 7
@@ -345,6 +356,9 @@ def compose(parts, digest: str, prefix: str, source: str, names: dict, entry: st
                                 "constrain": compile_part(parts.constrain, memo), "score": compile_part(parts.score, memo),
                                 "noise": compile_part(parts.noise or _no_noise, memo), **names})
         exec(compile(source, str(path), "exec"), module.__dict__)
+        for helper in ("sense_lane", "move_lane"):  # (one lane's parts: inlined where a template calls them)
+            if helper in module.__dict__:
+                module.__dict__[helper] = numba.njit(inline="always", nogil=True)(module.__dict__[helper])
         for stage in ("sense_lanes", "move_lanes"):
             if f"default_{stage}" not in module.__dict__:
                 continue

@@ -41,7 +41,7 @@ __all__ = [
     "drive", "sense_light", "advance_phase", "event_words", "score", "tree3", "node_value", "all_k3", "update", "pack3", "update3",
     "pack3v", "update3v",
     "track_node", "track_reads", "flush_reads",
-    "lanes", "lane_sectors", "code_values", "light_words", "code_nibbles", "lane_codes", "code_words", "lane_word", "popcount", "lane_wheels", "lane_moves",
+    "lanes", "lane_sectors", "code_values", "light_words", "code_nibbles", "lane_codes", "bit_planes", "code_words", "lane_word", "popcount", "lane_wheels", "lane_moves",
     "wheel_speeds", "table_masks", "record_final", "errors_of_sums",
 ]
 
@@ -437,23 +437,29 @@ def lane_codes(xs, ys, cs, sn, m, P, nib, codes):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def code_words(codes, m, out):  # pragma: no cover - compiled
-    """``out[b]`` = the word whose lane ``j < m`` is bit ``b`` of ``codes[j]`` (lanes >= m: 0): the codes' bit planes,
-    16 lanes per vector compare (:func:`sim._kernels.lane_masks.planes16`)."""
-    one = np.uint64(1)
+def bit_planes(vals, m):  # pragma: no cover - compiled
+    """Bits 0-3 of the lanes ``vals[j]``, ``j < lanes(m)``, as four words (plane ``q``: bit ``j`` = bit ``q`` of
+    ``vals[j]``), 16 lanes per vector compare (:func:`sim._kernels.lane_masks.planes16`)."""
     p0 = np.uint64(0)
     p1 = np.uint64(0)
     p2 = np.uint64(0)
     p3 = np.uint64(0)
     low16 = np.uint64(0xFFFF)
     for c in range(0, lanes(m), 16):
-        v = planes16(codes, c)
+        v = planes16(vals, c)
         sh = np.uint64(c)
         p0 |= (v & low16) << sh
         p1 |= ((v >> np.uint64(16)) & low16) << sh
         p2 |= ((v >> np.uint64(32)) & low16) << sh
         p3 |= (v >> np.uint64(48)) << sh
-    valid = FULL if m == 64 else (one << np.uint64(m)) - one
+    return p0, p1, p2, p3
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def code_words(codes, m, out):  # pragma: no cover - compiled
+    """``out[b]`` = the word whose lane ``j < m`` is bit ``b`` of ``codes[j]`` (lanes >= m: 0): the codes' bit planes."""
+    p0, p1, p2, p3 = bit_planes(codes, m)
+    valid = FULL if m == 64 else (np.uint64(1) << np.uint64(m)) - np.uint64(1)
     out[0] = p0 & valid
     out[1] = p1 & valid
     out[2] = p2 & valid
@@ -477,18 +483,7 @@ def light_words(secs, m, cv, out):  # pragma: no cover - compiled
     table: a few dozen word operations instead of a variable shift per lane and code bit.
     """
     one = np.uint64(1)
-    p0 = np.uint64(0)
-    p1 = np.uint64(0)
-    p2 = np.uint64(0)
-    p3 = np.uint64(0)
-    low16 = np.uint64(0xFFFF)
-    for c in range(0, lanes(m), 16):
-        v = planes16(secs, c)
-        sh = np.uint64(c)
-        p0 |= (v & low16) << sh
-        p1 |= ((v >> np.uint64(16)) & low16) << sh
-        p2 |= ((v >> np.uint64(32)) & low16) << sh
-        p3 |= (v >> np.uint64(48)) << sh
+    p0, p1, p2, p3 = bit_planes(secs, m)
     valid = FULL if m == 64 else (one << np.uint64(m)) - one
     below8 = ~p3 & valid  # sectors 0..7: the tree of bits 0-2
     eight = p3 & ~(p0 | p1 | p2) & valid  # sector 8

@@ -28,7 +28,7 @@ import numpy as np
 
 from logs.errors import ParameterError
 from sim._kernels import primitives as pr
-from sim._kernels.composed import compose, drive_any
+from sim._kernels.composed import LANE_PARTS, compose, drive_any
 from sim._kernels.primitives import FULL
 from sim._kernels.update_kernel import scheme_update
 from sim.incremental import lanes as _lanes
@@ -42,6 +42,7 @@ from sim.trials import TrialBatch
 __all__ = ["resimulate_task"]
 
 sense = actuate = constrain = score = noise = None  # the task's parts: set in each composition's own module (_pass)
+sense_lane = move_lane = None  # one lane's parts (sim._kernels.composed.LANE_PARTS): compiled in the same module
 
 
 def resim(node, row, net, is_input, A, E, tr, P, FW, D, tabs, St, S, use_bound, bound_total, keep, V, noisy, kinds):  # pragma: no cover - compiled (a template: see sim._kernels.composed.compose)
@@ -160,12 +161,7 @@ def resim(node, row, net, is_input, A, E, tr, P, FW, D, tabs, St, S, use_bound, 
         while a:
             j, bit = lowest_lane(a)
             a ^= bit
-            reading[j] = sense(xs[j], ys[j], cs[j], sn[j], t, (St.sound[t] & bit) != 0, E, vals[j], lbits[j])
-            if noisy is not None:
-                noise(tr.sector_offset[j, t - 1], vals[j], lbits[j], E)
-            for b in range(M):
-                if lbits[j, b]:
-                    words[A.inputs[b]] |= bit
+            sense_lane(xs, ys, cs, sn, j, j, t, (St.sound[t] & bit) != 0, E, A.inputs, words, reading, vals, lbits, tr, noisy, bit)
         # the update of the free nodes (as the batch kernel)
         if D is None:
             if vec:
@@ -194,20 +190,7 @@ def resim(node, row, net, is_input, A, E, tr, P, FW, D, tabs, St, S, use_bound, 
         while a:
             j, bit = lowest_lane(a)
             a ^= bit
-            sh = np.uint64(j)
-            for k in range(O):
-                outs[k] = (words[A.outputs[k]] >> sh) & one
-            vl, vr = actuate(outs, E)
-            if P.noisy:
-                vl = vl * tr.wheel_factor[j, t - 1, 0]
-                vr = vr * tr.wheel_factor[j, t - 1, 1]
-            x0 = xs[j]
-            y0 = ys[j]
-            nx, ny, ths[j], cs[j], sn[j] = drive_any(x0, y0, ths[j], cs[j], sn[j], vl, vr, P)
-            x1, y1, blocked = constrain(x0, y0, nx, ny, E)
-            xs[j] = x1
-            ys[j] = y1
-            sc[0] = score(x0, y0, x1, y1, outs, reading[j], lbits[j], blocked, ph[j], E)
+            sc[0] = move_lane(xs, ys, ths, cs, sn, j, j, words, A.outputs, E, P, tr, t, ph[j], reading, lbits, outs)
             S.steps[t, j] = sc[0]
             lz += cf[j] * (1.0 - sc[0])
         simulated += pr.popcount(active)
@@ -231,7 +214,7 @@ def resim(node, row, net, is_input, A, E, tr, P, FW, D, tabs, St, S, use_bound, 
     return sums, affected, False, simulated, first, last_active
 
 
-_TEMPLATE = textwrap.dedent(inspect.getsource(resim))
+_TEMPLATE = LANE_PARTS + "\n\n" + textwrap.dedent(inspect.getsource(resim))
 _NAMES = {"BLOCK": BLOCK, "checkpoint": checkpoint, "lowest_lane": lowest_lane, "next_read": next_read, "join_poses": join_poses,
           "read_schedule": read_schedule, "scheme_update": scheme_update, "drive_any": drive_any}
 

@@ -98,6 +98,7 @@ EMPTY_READS = np.zeros((0, 0, 0), dtype=np.uint64)
 """The per-step reads where there are none (the synchronous update: reads follow from the stored states)."""
 EMPTY_STEPS = np.zeros((0, 0), dtype=np.bool_)
 """The per-step scores where there are none (the paper's passes keep the scores as lane words)."""
+_NO_WORDS = np.zeros(0, dtype=np.uint64)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -186,15 +187,10 @@ def entry_read(stored: StoredTrajectories, kn: KernelNetwork, node: int, row: in
     return bool(_read_anywhere(stored.words, kn.regs, kn.k, stored.records[0], int(node), int(row), stored.sums.shape[0]))
 
 
-@numba.njit(cache=True, nogil=True)
-def zero_cum(score, phase, pchange, coef, out, first):  # pragma: no cover - compiled
-    """``out[t, j]`` for every trial j and the steps ``t >= first`` (``first >= 1``), on from ``out[first - 1, j]``: each
-    trial's sums in the order of its steps, so the trials a commit did not change come out as they were.
-
-    (The trials are the inner loop, a SIMD loop on running sums and the coefficients of the trials' phases, these
-    changed at the phase changes ``pchange``; a zero score adds ``c_p * 1.0``, a one ``c_p * 0.0``: the same sums as
-    adding only at the zeros, since every partial sum is >= +0.)"""
-    T1 = score.shape[0]
+@numba.njit(cache=True, nogil=True, inline="always")
+def _cum(score, steps, phase, pchange, coef, out, first):  # pragma: no cover - compiled
+    """:func:`zero_cum` of the 0/1 scores as lane words ``score``, or (``steps`` not empty) of per-step scores."""
+    T1 = phase.shape[0]
     n = out.shape[1]
     one = np.uint64(1)
     acc = np.zeros(n)
@@ -209,10 +205,26 @@ def zero_cum(score, phase, pchange, coef, out, first):  # pragma: no cover - com
             j, bit = lowest_lane(pc)
             pc ^= bit
             cf[j] = coef[j, phase[t, j]]
-        s = score[t]
-        for j in range(n):
-            acc[j] += cf[j] * np.float64(((s >> np.uint64(j)) & one) ^ one)
-            out[t, j] = acc[j]
+        if steps.shape[0] > 0:
+            for j in range(n):
+                acc[j] += cf[j] * (1.0 - steps[t, j])
+                out[t, j] = acc[j]
+        else:
+            s = score[t]
+            for j in range(n):
+                acc[j] += cf[j] * np.float64(((s >> np.uint64(j)) & one) ^ one)
+                out[t, j] = acc[j]
+
+
+@numba.njit(cache=True, nogil=True)
+def zero_cum(score, phase, pchange, coef, out, first):  # pragma: no cover - compiled
+    """``out[t, j]`` for every trial j and the steps ``t >= first`` (``first >= 1``), on from ``out[first - 1, j]``: each
+    trial's sums in the order of its steps, so the trials a commit did not change come out as they were.
+
+    (The trials are the inner loop, a SIMD loop on running sums and the coefficients of the trials' phases, these
+    changed at the phase changes ``pchange``; a zero score adds ``c_p * 1.0``, a one ``c_p * 0.0``: the same sums as
+    adding only at the zeros, since every partial sum is >= +0.)"""
+    _cum(score, EMPTY_STEPS, phase, pchange, coef, out, first)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -220,23 +232,7 @@ def score_cum(steps, phase, pchange, coef, out, first):  # pragma: no cover - co
     """:func:`zero_cum` of per-step scores ``steps`` (T + 1, n; bool or float64): ``out[t, j]`` = the sum of
     ``c_p * (1 - s)`` over trial j's steps 1..t, on from ``out[first - 1, j]`` (the lower bound's share of each step;
     a bound, not an error, so any order of the sums serves)."""
-    T1 = steps.shape[0]
-    n = out.shape[1]
-    acc = np.zeros(n)
-    cf = np.zeros(n)
-    for j in range(n):
-        out[0, j] = 0.0
-        acc[j] = out[first - 1, j]
-        cf[j] = coef[j, phase[first, j]] if first < T1 else 0.0
-    for t in range(first, T1):
-        pc = pchange[t]
-        while pc:
-            j, bit = lowest_lane(pc)
-            pc ^= bit
-            cf[j] = coef[j, phase[t, j]]
-        for j in range(n):
-            acc[j] += cf[j] * (1.0 - steps[t, j])
-            out[t, j] = acc[j]
+    _cum(_NO_WORDS, steps, phase, pchange, coef, out, first)
 
 
 def _schedule(batch: TrialBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
