@@ -11,6 +11,8 @@ the entry.
 * :mod:`sim.incremental.resimulate` -- one candidate's re-simulation from the stored trajectories (merges, the lower
   bound for early rejection) and the :func:`commit` of an accepted one.
 * :mod:`sim.incremental.speculate` -- several candidates in one pass (:func:`resimulate_many`).
+* :mod:`sim.incremental.composed` -- the same re-simulation for any composed task, built from its parts
+  (:func:`resimulate_task`).
 * :mod:`sim.incremental.lanes` -- the block and lane bookkeeping the passes share.
 * :mod:`sim.incremental.simulator` -- :class:`IncrementalSimulator`, the one object a search talks to: it owns the
   stored trajectories, the lane masks and the scratch buffers, and proposes, commits and reverts flips.
@@ -18,6 +20,7 @@ the entry.
 
 from __future__ import annotations
 
+from sim.incremental.composed import resimulate_task
 from sim.incremental.resimulate import Resimulation, commit, new_scratch, resimulate
 from sim.incremental.simulator import IncrementalSimulator
 from sim.incremental.speculate import lane_stride, max_candidates, resimulate_many
@@ -34,6 +37,6 @@ from sim.incremental.stored import (
     worthwhile,
 )
 
-__all__ = ["IncrementalSimulator", "StoredTrajectories", "record_stored", "resimulate", "commit", "Resimulation", "new_scratch",
+__all__ = ["IncrementalSimulator", "StoredTrajectories", "record_stored", "resimulate", "resimulate_task", "commit", "Resimulation", "new_scratch",
            "MAX_TRIALS", "MIN_UPDATES", "supports", "worthwhile", "flip_words", "entry_read", "relevant_nodes", "table_masks",
            "resimulate_many", "max_candidates", "lane_stride"]
