@@ -18,7 +18,7 @@ from sim._kernels import primitives as pr
 from sim._kernels.primitives import FULL as _FULL
 from sim.incremental.lanes import BLOCK, SPARSE, bound_of, checkpoint, join_poses, largest_coef, lowest_lane, next_read, tally
 from sim.incremental.resimulate import Resimulation
-from sim.incremental.stored import MAX_TRIALS, StoredTrajectories, stored_arrays, stored_reads
+from sim.incremental.stored import MAX_TRIALS, StoredTrajectories, read_schedule, stored_arrays
 from sim.kernel import BOUND_MARGIN, KernelNetwork, entry_point, interruptible
 from sim.trials import TrialBatch
 
@@ -77,27 +77,20 @@ def _resim_many(cands, net, is_input, W, tr, P, St, use_bound, bound_total):  # 
     lb = np.zeros(G)
     frontier = np.full(n, T, dtype=np.int64)
     rc = np.zeros(T + 1, dtype=np.uint64)
+    bc = np.zeros_like(breads)
     for c in range(G):
         node = cands[c, 0]
         row = cands[c, 1]
-        k = kdeg[node]
         frontier[:] = T
-        aff = np.uint64(0)
-        stored_reads(St.words, regs, is_input, node, row, k, valid, rc)
+        bc[:] = 0
+        aff, first_read, last_read[c] = read_schedule(St, regs, is_input, node, row, kdeg[node], valid, True, rc, bc, frontier)
+        sh = np.uint64(c * s)  # (the candidate's lanes)
         for t in range(1, T + 1):
-            m = rc[t]
-            if m != 0:
-                reads[t] |= m << np.uint64(c * s)
-                breads[(t - 1) // BLOCK] |= m << np.uint64(c * s)
-                fresh = m & ~aff
-                while fresh:
-                    j, bit = lowest_lane(fresh)
-                    fresh ^= bit
-                    frontier[j] = checkpoint(t, T) - 1
-                aff |= m
-                if first[c] == 0:
-                    first[c] = checkpoint(t, T)
-                last_read[c] = t
+            reads[t] |= rc[t] << sh
+        for q in range(bc.size):
+            breads[q] |= bc[q] << sh
+        if first_read != 0:
+            first[c] = checkpoint(first_read, T)
         affected[c] = aff
         for j in range(n):
             lb[c] += St.zcum[frontier[j], j]
